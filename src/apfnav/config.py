@@ -82,6 +82,15 @@ class ControllerConfig:
         pin_radius: stored coordinates within this distance are pinned on escape, m.
         virtual_obstacle_gain: weight multiplier of the virtual obstacle stored at the
             deadlock position (>= 0; 0 stores none).
+        escape_scale: what the escape's side vector is weighed against (see
+            :func:`apfnav.controller.escape_direction`): ``"unit"``, the field's direction
+            (the side bias can drive the vehicle into a near obstacle); ``"goal"``, the
+            destination's full pull (the obstacles' push keeps priority near them).
+        escape_weights: obstacle weights during an escape: ``"goal"``, "ahead" and the
+            path are the destination's direction, as when the escape began (what the
+            escape runs into, on the far side from the destination, counts little);
+            ``"both"``, the larger of that weight and the weight with the direction of
+            motion as "ahead" and as the path.
 
     Extensions for cluttered 2D worlds (see :class:`apfnav.AvoidanceController`; the
     defaults keep the paper's logic; :class:`apfnav.PlainPotential` ignores them):
@@ -138,6 +147,8 @@ class ControllerConfig:
     escape_growth: float = 1.5
     pin_radius: float | None = None
     virtual_obstacle_gain: float = 2.0
+    escape_scale: str = "unit"
+    escape_weights: str = "goal"
     repulsion_law: str = "inverse"
     body_radius: float = 0.0
     descent: str = "gradient"
@@ -208,6 +219,8 @@ class ControllerConfig:
 
 
 CHOICES: dict[str, tuple[str, ...]] = {
+    "escape_scale": ("unit", "goal"),
+    "escape_weights": ("goal", "both"),
     "repulsion_law": ("inverse", "clearance"),
     "descent": ("gradient", "lookahead"),
     "memory_relevance": ("goal", "distance"),

@@ -39,7 +39,7 @@ from apfnav.memory import ObstacleMemory
 from apfnav.weights import goal_weight, obstacle_weights
 
 __all__ = ["Command", "AvoidanceController", "PlainPotential", "ControllerConfig",
-           "STOP_SPEED", "corridor_gap"]
+           "STOP_SPEED", "corridor_gap", "escape_direction"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -156,6 +156,31 @@ def corridor_gap(offsets: np.ndarray, direction: np.ndarray, radius: float) -> n
     gap = np.where(threat, along - np.sqrt(np.maximum(rad2 - lat2, 0.0)), np.inf)
     out = gap.min(axis=0) if offsets.shape[0] else np.full(U.shape[0], np.inf)
     return float(out[0]) if np.ndim(direction) == 1 else out
+
+
+def escape_direction(field: np.ndarray, side: np.ndarray, bias: float, scale: str,
+                     attract: np.ndarray, goal_factor: float) -> np.ndarray:
+    """The (unnormalised) escape direction: the field plus the symmetry-breaking ``side``.
+
+    ``field`` is this step's ``-grad P`` with the lowered destination weight (the lowered
+    pull ``attract`` plus the obstacles' push), ``side`` a unit vector, ``bias`` its weight.
+
+    - ``scale = "unit"``: ``field / |field| + bias * side``: the side vector is as strong as
+      the whole field, however close an obstacle is.
+    - ``scale = "goal"``: ``field / m + bias * side`` with ``m = |attract| / goal_factor``,
+      the destination's pull at full weight: the side vector counts like the goal's full
+      pull, so far from obstacles the vehicle moves mostly sideways (the lowered pull is
+      ``goal_factor`` of it), but near one the diverging push keeps priority and the
+      escape moves away from the obstacle (the paper: "allows the robot to move away from
+      the obstacle temporarily") instead of being driven into it by the bias.
+    """
+    if scale == "goal":
+        m = float(np.sqrt(attract @ attract)) / goal_factor if goal_factor > 0.0 else 0.0
+        if m > 1e-12 and np.isfinite(m):
+            return field / m + bias * side
+    n = float(np.sqrt(field @ field))
+    unit = field / n if n > 1e-12 else np.zeros_like(field)
+    return unit + bias * side
 
 
 class PlainPotential(_Base):
@@ -332,6 +357,8 @@ class AvoidanceController(_Base):
                 approach_gain=p.approach_gain, approach_distance=p.approach_distance,
                 min_distance=p.min_distance,
             ) * mem.gains
+            if escaping and p.escape_weights == "both":
+                w = np.maximum(w, self._motion_weights(off, dist, state) * mem.gains)
             if p.repulsion_law == "clearance":
                 push = clearance_repulsion(off, dist, w, p.body_radius, self._reach,
                                            p.min_distance)
@@ -351,7 +378,7 @@ class AvoidanceController(_Base):
         free = corridor_gap(solid, self._cands, self._radius) if look else None
 
         if escaping:
-            v = self._escape_vector(v, x, t)
+            v = self._escape_vector(v, x, t, attract)
             if look:
                 v = self._nearest_free(v, free)
         else:
@@ -480,6 +507,21 @@ class AvoidanceController(_Base):
         return self._last if self._last is not None else g
 
     # -- escape (Figure 3) -------------------------------------------------------------
+    def _motion_weights(self, off: np.ndarray, dist: np.ndarray,
+                        state: object | None) -> np.ndarray:
+        """Obstacle weights with the direction of motion as both "ahead" and the path
+        (``escape_weights = "both"``): what the escape is running into counts in full."""
+        p = self._p
+        ref = self._last if self._last is not None else self._axis
+        m = self._heading_reference(state, ref)
+        return obstacle_weights(
+            off, dist, m, m,
+            base=self._base_w, behind_factor=p.behind_factor,
+            influence=p.influence_distance, path_halfwidth=p.path_halfwidth,
+            approach_gain=p.approach_gain, approach_distance=p.approach_distance,
+            min_distance=p.min_distance,
+        )
+
     def _start_escape(self, x: np.ndarray, t: float, push: np.ndarray, g: np.ndarray,
                       attract: np.ndarray) -> np.ndarray:
         p = self._p
@@ -495,9 +537,12 @@ class AvoidanceController(_Base):
             self.memory.pin_point(x, t, p.virtual_obstacle_gain)
         # this step already moves away: the lowered pull plus the side bias
         v = attract * p.escape_goal_factor + push
-        return self._escape_vector(v, x, t)
+        return self._escape_vector(v, x, t, attract * p.escape_goal_factor)
 
-    def _escape_vector(self, v: np.ndarray, x: np.ndarray, t: float) -> np.ndarray:
+    def _escape_vector(self, v: np.ndarray, x: np.ndarray, t: float,
+                       attract: np.ndarray) -> np.ndarray:
+        """The escape's direction (Figure 3) from the field ``v`` (lowered pull + push) and
+        the lowered ``attract``; ends the escape when it has gone far or long enough."""
         p = self._p
         assert self._escape_origin is not None and self._escape_side is not None
         moved = x - self._escape_origin
@@ -506,9 +551,8 @@ class AvoidanceController(_Base):
             self.mode = "track"
             self.monitor.reset()
             return v
-        n = float(np.sqrt(v @ v))
-        unit = v / n if n > 1e-12 else np.zeros_like(v)
-        return unit + p.escape_bias * self._escape_side
+        return escape_direction(v, self._escape_side, p.escape_bias, p.escape_scale,
+                                attract, p.escape_goal_factor)
 
     def _streak_decay(self, x: np.ndarray) -> None:
         """A run of escapes ends once the vehicle is well clear of the last deadlock point."""
