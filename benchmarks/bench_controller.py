@@ -3,14 +3,21 @@
 Run: python benchmarks/bench_controller.py [--repeat N]
 Target (issue 2): <= 30 us per step at 64 stored points on a 2-core machine.
 The memory is pre-filled to the size asked (capacity = size); each step brings 3
-detections (the paper's three beams). Two regimes:
+detections (the paper's three beams). The vehicle is held still; in the first two regimes
+the deadlock detector runs every step but its thresholds are out of reach
+(``deadlock_window`` 1e9 s, no alternation check), so the controller stays in ``track``
+mode as a moving vehicle would:
 
 - ``steady``: the detections re-observe stored coordinates (with 5 cm noise) and merge,
   as when a sonar keeps seeing the same obstacle: the usual case on a vehicle;
 - ``insert``: every detection is new and the memory is full, so each step thins, ranks
-  and evicts: the worst case.
+  and evicts: the worst case;
+- ``escape``: ``steady`` with the default detector: the still vehicle is (rightly) found
+  in a deadlock and the controller spends the run in Figure 3's escape, every coordinate
+  near it pinned.
 
-Merge, forget, weights, gradient and the deadlock monitor run in both.
+Merge, forget, weights, gradient and the deadlock monitor run in all three. The last
+column is the share of steps in ``track`` mode.
 """
 
 from __future__ import annotations
@@ -25,9 +32,11 @@ from apfnav import AvoidanceController, ControllerConfig, PlainPotential
 
 
 def bench(dim: int, size: int, repeat: int, cls=AvoidanceController,
-          regime: str = "steady") -> float:
+          regime: str = "steady") -> tuple[float, float]:
+    """(median us per step, share of steps in track mode)."""
     rng = np.random.default_rng(0)
-    cfg = ControllerConfig(sensor_range=30.0, capacity=size, merge_distance=0.5)
+    quiet = {} if regime == "escape" else {"deadlock_window": 1e9, "alternation_steps": 0}
+    cfg = ControllerConfig(sensor_range=30.0, capacity=size, merge_distance=0.5, **quiet)
     goal = np.zeros(dim)
     goal[0] = 1000.0
     ctrl = cls(cfg, goal)
@@ -42,28 +51,32 @@ def bench(dim: int, size: int, repeat: int, cls=AvoidanceController,
         batches = stored[pick] + rng.normal(0, 0.05, (repeat, 3, dim))
     x = np.zeros(dim)
     samples = []
+    tracking = 0
     for k in range(repeat):
         t0 = time.perf_counter_ns()
-        ctrl.step(x, batches[k], 0.1 * (k + 1))
+        cmd = ctrl.step(x, batches[k], 0.1 * (k + 1))
         samples.append(time.perf_counter_ns() - t0)
+        tracking += cmd.mode == "track"
     if cls is AvoidanceController:
         assert len(ctrl.memory) == size, len(ctrl.memory)
-    return statistics.median(samples) / 1e3
+    return statistics.median(samples) / 1e3, tracking / repeat
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3000)
     args = ap.parse_args()
-    print(f"{'controller':<20} {'regime':<7} {'dim':>3} {'memory':>6} {'median us/step':>15}")
-    for regime in ("steady", "insert"):
+    print(f"{'controller':<20} {'regime':<7} {'dim':>3} {'memory':>6} {'median us/step':>15} "
+          f"{'track':>6}")
+    for regime in ("steady", "insert", "escape"):
         for dim in (2, 3):
             for size in (8, 64, 512):
-                us = bench(dim, size, args.repeat, AvoidanceController, regime)
-                print(f"{'AvoidanceController':<20} {regime:<7} {dim:>3} {size:>6} {us:>15.1f}")
+                us, share = bench(dim, size, args.repeat, AvoidanceController, regime)
+                print(f"{'AvoidanceController':<20} {regime:<7} {dim:>3} {size:>6} {us:>15.1f} "
+                      f"{share:>6.0%}")
     for dim in (2, 3):  # reference: eq. 1-4 on the 3 detections alone
-        us = bench(dim, 8, args.repeat, PlainPotential)
-        print(f"{'PlainPotential':<20} {'-':<7} {dim:>3} {'-':>6} {us:>15.1f}")
+        us, share = bench(dim, 8, args.repeat, PlainPotential)
+        print(f"{'PlainPotential':<20} {'-':<7} {dim:>3} {'-':>6} {us:>15.1f} {share:>6.0%}")
 
 
 if __name__ == "__main__":

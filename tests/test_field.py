@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from apfnav.errors import InputError
-from apfnav.field import DEFAULT_MIN_DISTANCE, gradient, potential
+from apfnav.field import DEFAULT_MIN_DISTANCE, gradient, potential, repulsion, repulsion_inverse
 
 
 def _numeric_gradient(x, obs, dest, w_o, w_d, h=1e-6):
@@ -100,3 +100,26 @@ def test_shape_errors_name_the_argument():
         gradient(np.zeros(3), np.zeros((2, 3)), np.ones(3), np.ones(3), 1.0)
     with pytest.raises(ValueError, match="min_distance"):
         potential(np.zeros(3), np.zeros((2, 3)), np.ones(3), 1.0, 1.0, min_distance=0.0)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_hot_path_repulsion_is_minus_the_obstacle_gradient(dim):
+    rng = np.random.default_rng(5)
+    obs = rng.uniform(-10, 10, (40, dim))
+    w = rng.uniform(0.1, 3.0, 40)
+    x = rng.uniform(-10, 10, dim)
+    off = obs - x
+    dist = np.linalg.norm(off, axis=1)
+    push = repulsion(off, dist, w, DEFAULT_MIN_DISTANCE)
+    # the destination term alone, subtracted: what is left is the obstacles' -grad P
+    dest = x + 1e3
+    expected = -(gradient(x, obs, dest, w, 1.0) - gradient(x, obs[:0], dest, w[:0], 1.0))
+    np.testing.assert_allclose(push, expected, rtol=1e-10)
+    inv = 1 / np.maximum(dist, DEFAULT_MIN_DISTANCE)
+    np.testing.assert_array_equal(repulsion_inverse(off, inv, w), push)
+
+
+def test_hot_path_repulsion_of_mirror_pairs_is_exactly_symmetric():
+    off = np.array([[5.0, 1.3], [5.0, -1.3], [7.0, 0.7], [7.0, -0.7]])
+    push = repulsion(off, np.linalg.norm(off, axis=1), np.array([1.0, 1.0, 2.0, 2.0]), 0.01)
+    assert push[1] == 0.0

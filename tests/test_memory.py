@@ -100,3 +100,28 @@ def test_bad_parameters_name_themselves(kwargs, name):
     args.update(kwargs)
     with pytest.raises(ConfigError, match=name):
         ObstacleMemory(**args)
+
+
+def test_forget_with_precomputed_geometry_matches_and_returns_the_kept_mask():
+    pts = np.array([[-10.0, 0.0], [-2.0, 0.0], [10.0, 0.0], [-10.0, 3.0], [-6.0, -1.0]])
+    a = ObstacleMemory(2, 10, merge_distance=0.1, forget_distance=5.0)
+    b = ObstacleMemory(2, 10, merge_distance=0.1, forget_distance=5.0)
+    x = np.array([0.5, 0.2])
+    for m in (a, b):
+        m.add(pts, 0.0, x, GOAL)
+        m.pin_near(np.array([-10.0, 3.0]), 0.1)
+    kept_a = a.forget(x, GOAL)
+    off = b.offsets_from(x)
+    g = (GOAL - x) / np.linalg.norm(GOAL - x)
+    kept_b = b.forget(x, GOAL, dist2=(off * off).sum(1), along=off @ g)
+    np.testing.assert_array_equal(kept_a, [False, True, True, True, False])
+    np.testing.assert_array_equal(kept_b, kept_a)
+    np.testing.assert_array_equal(a.points, b.points)
+
+
+def test_detections_merging_into_one_entry_average_together():
+    m = ObstacleMemory(2, 10, merge_distance=1.0, forget_distance=50.0)
+    m.add(np.array([[5.0, 0.0]]), 0.0, X0, GOAL)
+    m.add(np.array([[5.4, 0.0], [5.0, 0.4]]), 1.0, X0, GOAL)  # both merge into entry 0
+    np.testing.assert_allclose(m.points, [[(5.0 + 5.4 + 5.0) / 3, 0.4 / 3]])
+    np.testing.assert_array_equal(m.last_seen, [1.0])

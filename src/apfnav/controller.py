@@ -26,6 +26,7 @@ control described in :class:`AvoidanceController`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,9 +35,14 @@ from numpy.typing import ArrayLike
 from apfnav.config import ControllerConfig, ResolvedConfig
 from apfnav.deadlock import DeadlockMonitor, escape_side
 from apfnav.errors import ConfigError, InputError
-from apfnav.field import clearance_potential, clearance_repulsion, repulsion
+from apfnav.field import (
+    clearance_potential,
+    clearance_repulsion,
+    repulsion,
+    repulsion_inverse,
+)
 from apfnav.memory import ObstacleMemory
-from apfnav.weights import goal_weight, obstacle_weights
+from apfnav.weights import WeightKernel, goal_weight
 
 __all__ = ["Command", "AvoidanceController", "PlainPotential", "ControllerConfig",
            "STOP_SPEED", "corridor_gap"]
@@ -64,14 +70,16 @@ class Command:
 
 
 def _as_vector(value: ArrayLike, name: str, dimension: int | None) -> np.ndarray:
-    v = np.asarray(value, dtype=float)
+    """``value`` as a new finite float vector of ``dimension`` entries (2 or 3 if None)."""
+    v = np.array(value, dtype=float)
     if v.ndim != 1 or (dimension is not None and v.shape[0] != dimension):
         want = f"({dimension},)" if dimension is not None else "(2,) or (3,)"
         raise InputError(f"{name}: expected shape {want}, got {v.shape}")
     if dimension is None and v.shape[0] not in (2, 3):
         raise InputError(f"{name}: expected shape (2,) or (3,), got {v.shape}")
-    if not np.isfinite(v).all():
-        raise InputError(f"{name}: expected finite values, got {v.tolist()}")
+    values = v.tolist()
+    if not all(map(math.isfinite, values)):
+        raise InputError(f"{name}: expected finite values, got {values}")
     return v
 
 
@@ -96,7 +104,7 @@ def _as_detections(value: ArrayLike | None, dimension: int) -> np.ndarray:
         return np.empty((0, dimension))
     if d.ndim != 2 or d.shape[1] != dimension:
         raise InputError(f"detections: expected shape (N, {dimension}), got {d.shape}")
-    if np.isfinite(d).all():
+    if math.isfinite(np.add.reduce(d, axis=None)):  # one reduction; NaN/inf make it so
         return d
     return d[np.isfinite(d).all(axis=1)]
 
@@ -116,17 +124,21 @@ class _Base:
         self._p: ResolvedConfig = self.config.resolved()
         self._axis = np.zeros(self.dimension)
         self._axis[0] = 1.0
+        self._ones = np.ones(self.dimension)
 
     def _goal_geometry(self, x: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+        """Offset to the destination, its length (m) and unit direction (fallbacks as in
+        the module docstring)."""
         rel = self.destination - x
-        r = float(np.sqrt(rel @ rel))
-        g = rel / r if r > 1e-12 else (self._last if self._last is not None else self._axis)
+        r = math.sqrt(np.dot(rel, rel))
+        g = rel * (1.0 / r) if r > 1e-12 else (
+            self._last if self._last is not None else self._axis)
         return rel, r, g
 
     def _finish(self, vector: np.ndarray, g: np.ndarray) -> np.ndarray:
-        n = float(np.sqrt(vector @ vector))
-        if n > 1e-12 and np.isfinite(n):
-            d = vector / n
+        n = math.sqrt(np.dot(vector, vector))
+        if n > 1e-12 and math.isfinite(n):
+            d = vector * (1.0 / n)
         elif self._last is not None:
             d = self._last
         else:
@@ -263,6 +275,12 @@ class AvoidanceController(_Base):
             p.deadlock_window, p.progress_ratio, p.min_progress, p.alternation_steps
         )
         self._base_w = p.w_o * p.reaction_distance**2
+        self._weights = WeightKernel(
+            base=self._base_w, behind_factor=p.behind_factor,
+            influence=p.influence_distance, path_halfwidth=p.path_halfwidth,
+            approach_gain=p.approach_gain, approach_distance=p.approach_distance,
+            min_distance=p.min_distance,
+        )
         if p.repulsion_law == "clearance" and p.influence_distance <= p.body_radius:
             raise ConfigError(
                 f"influence_distance: must exceed body_radius ({p.body_radius:g} m) with "
@@ -307,14 +325,20 @@ class AvoidanceController(_Base):
         mem = self.memory
         escaping = self.mode == "escape"
         mem.add(det, t, x, self.destination)
-        if len(mem):
-            off = mem.points - x
-            d2 = np.einsum("md,md->m", off, off)
-            kept = mem.forget(x, self.destination, keep_pinned=escaping, offsets=off, dist2=d2)
-            if not kept.all():
-                off, d2 = off[kept], d2[kept]
-
         heading = g if escaping else self._heading_reference(state, g)
+        n = len(mem)
+        if n:
+            # the stored coordinates' geometry, once: offsets, squared distances and the
+            # projections on the heading reference and the goal direction
+            off = mem.offsets_from(x)
+            d2 = np.dot(off * off, self._ones)
+            along = np.dot(off, g)
+            kept = mem.forget(x, self.destination, keep_pinned=escaping, offsets=off, dist2=d2,
+                              along=along if r_d > 1e-12 else None)
+            n = len(mem)
+            if n < kept.shape[0]:
+                off, d2, along = off[kept], d2[kept], along[kept]
+
         w_d = goal_weight(r_d, p.w_d, p.near_goal_distance) if p.adapt_goal_weight else (
             p.w_d * p.sensor_range**2
         )
@@ -322,21 +346,15 @@ class AvoidanceController(_Base):
             w_d *= p.escape_goal_factor
         rc = max(r_d, p.min_distance)
         attract = (w_d / (rc * rc * rc)) * rel_d
-        n = len(mem)
         if n:
-            dist = np.sqrt(d2)
-            w = obstacle_weights(
-                off, dist, heading, g,
-                base=self._base_w, behind_factor=p.behind_factor,
-                influence=p.influence_distance, path_halfwidth=p.path_halfwidth,
-                approach_gain=p.approach_gain, approach_distance=p.approach_distance,
-                min_distance=p.min_distance,
-            ) * mem.gains
+            w, inv_r = self._weights(d2, np.dot(off, heading), along)
+            w *= mem.gains
             if p.repulsion_law == "clearance":
+                dist = np.sqrt(d2)
                 push = clearance_repulsion(off, dist, w, p.body_radius, self._reach,
                                            p.min_distance)
             else:
-                push = repulsion(off, dist, w, p.min_distance)
+                push = repulsion_inverse(off, inv_r, w)
             if p.braking_factor < 1.0 and not escaping:
                 push = self._steer_instead_of_braking(push, heading, g)
         else:
@@ -356,7 +374,7 @@ class AvoidanceController(_Base):
                 v = self._nearest_free(v, free)
         else:
             if look:
-                v = self._lookahead(x, off, dist, w, w_d, r_d, free)
+                v = self._lookahead(x, off, w, w_d, r_d, free)
             goalward = float(v @ g)
             if self.monitor.update(t, x, r_d, goalward) and n:
                 v = self._start_escape(x, t, push, g, attract)
@@ -383,7 +401,7 @@ class AvoidanceController(_Base):
         """Radius of the free-way corridor, m."""
         return self._p.body_radius + self._p.speed_margin
 
-    def _lookahead(self, x: np.ndarray, off: np.ndarray, dist: np.ndarray, w: np.ndarray,
+    def _lookahead(self, x: np.ndarray, off: np.ndarray, w: np.ndarray,
                    w_d: float, r_d: float, free: np.ndarray) -> np.ndarray:
         """The lookahead descent's direction (class docstring)."""
         p = self._p

@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike
 from apfnav.errors import InputError
 
 __all__ = ["DEFAULT_MIN_DISTANCE", "potential", "gradient", "direction", "repulsion",
-           "clearance_potential", "clearance_repulsion"]
+           "repulsion_inverse", "clearance_potential", "clearance_repulsion"]
 
 DEFAULT_MIN_DISTANCE = 1e-3
 """Radius (m) inside which 1/r is softened; see the module docstring."""
@@ -154,10 +154,18 @@ def repulsion(
     Returns:
         (D,) ``-sum_o w_o grad P_o``: points away from the obstacles, 1/m^2.
     """
-    rc = np.maximum(distances, min_distance)
+    return repulsion_inverse(offsets, 1.0 / np.maximum(distances, min_distance), w_o)
+
+
+def repulsion_inverse(offsets: np.ndarray, inverse: np.ndarray, w_o: np.ndarray) -> np.ndarray:
+    """:func:`repulsion` from the inverse clamped distances ``1 / max(r, min_distance)``
+    (M,), 1/m, when the caller has them (the controller's hot path)."""
+    c = inverse * inverse
+    c *= inverse
+    c *= w_o
     # a row-by-row sum (not BLAS): mirror-image coordinates stored next to each other
     # cancel exactly, so an exactly symmetric obstacle set gives an exactly symmetric push
-    return -((w_o / (rc * rc * rc))[:, None] * offsets).sum(axis=0)
+    return -np.add.reduce(c[:, None] * offsets, axis=0)
 
 
 def clearance_potential(

@@ -42,6 +42,13 @@ MAX_MERGE_COUNT = 16
 
 _BEHIND = 1e30  # added to the squared distance of an entry behind the vehicle
 
+_ARANGE = np.arange(64)
+
+
+def _arange(k: int) -> np.ndarray:
+    """``np.arange(k)``, from a cache for the usual small k."""
+    return _ARANGE[:k] if k <= 64 else np.arange(k)
+
 
 class ObstacleMemory:
     """Fixed-capacity, array-backed list of stored obstacle coordinates.
@@ -98,6 +105,10 @@ class ObstacleMemory:
         """(M, D) stored coordinates, m (a read-only view; copy before keeping it)."""
         return self._column(slice(0, self.dimension))
 
+    def offsets_from(self, position: np.ndarray) -> np.ndarray:
+        """(M, D) stored coordinates minus ``position`` (D,), m (a new array)."""
+        return self._rec[: self._n, : self.dimension] - position
+
     @property
     def pinned(self) -> np.ndarray:
         """(M,) bool, True for pinned entries."""
@@ -139,25 +150,31 @@ class ObstacleMemory:
             diff = detections[:, None, :] - rec[None, :, :D]
             d2 = np.einsum("nmd,nmd->nm", diff, diff)
             nearest = d2.argmin(axis=1)
-            merged = d2[np.arange(k), nearest] < self._merge2
-            if merged.any():
-                j = nearest[merged]
-                det = detections[merged]
-                if j.shape[0] == 1 or np.bincount(j).max() == 1:
+            merged = d2[_arange(k), nearest] < self._merge2
+            hits = np.count_nonzero(merged)
+            if hits:
+                every = hits == k
+                j = nearest if every else nearest[merged]
+                det = detections if every else detections[merged]
+                jl = j.tolist()
+                if len(set(jl)) == len(jl):
                     # common case: each merged detection has its own entry
-                    c = rec[j, D]
-                    rec[j, :D] += (det - rec[j, :D]) / (c + 1.0)[:, None]
-                    rec[j, D] = np.minimum(c + 1.0, MAX_MERGE_COUNT)
+                    rows = rec[j]
+                    c1 = rows[:, D] + 1.0
+                    rows[:, :D] += (det - rows[:, :D]) / c1[:, None]
+                    np.minimum(c1, MAX_MERGE_COUNT, out=rows[:, D])
+                    rows[:, D + 1] = t
+                    rec[j] = rows
                 else:
                     sums = np.zeros((n, D))
                     np.add.at(sums, j, det)
-                    hits = np.bincount(j, minlength=n)
-                    idx = np.flatnonzero(hits)
-                    c, h = rec[idx, D], hits[idx]
+                    counts = np.bincount(j, minlength=n)
+                    idx = np.flatnonzero(counts)
+                    c, h = rec[idx, D], counts[idx]
                     rec[idx, :D] = (c[:, None] * rec[idx, :D] + sums[idx]) / (c + h)[:, None]
                     rec[idx, D] = np.minimum(c + h, MAX_MERGE_COUNT)
-                rec[j, D + 1] = t
-                if merged.all():
+                    rec[j, D + 1] = t
+                if every:
                     return
                 detections = detections[~merged]
                 k = detections.shape[0]
@@ -207,27 +224,34 @@ class ObstacleMemory:
         keep_pinned: bool = True,
         offsets: np.ndarray | None = None,
         dist2: np.ndarray | None = None,
+        along: np.ndarray | None = None,
     ) -> np.ndarray:
         """Remove entries behind the vehicle and farther than ``forget_distance``.
 
         Pinned entries are kept unless ``keep_pinned`` is False (the controller passes
         False once an escape is over, so that a passed obstacle is forgotten as usual).
-        ``offsets`` (M, D), the stored points minus ``position``, and ``dist2`` (M,), their
-        squared norms, may be passed when the caller has them. Returns the (M_old,) bool
-        mask of the entries kept (old order).
+        The caller may pass what it has already computed: ``offsets`` (M, D), the stored
+        points minus ``position``; ``dist2`` (M,), their squared norms; ``along`` (M,),
+        their projections on the direction to ``destination`` (any positive multiple).
+        Returns the (M_old,) bool mask of the entries kept (old order).
         """
         n = self._n
         if n == 0:
             return np.zeros(0, dtype=bool)
-        rel = self._rec[:n, : self.dimension] - position if offsets is None else offsets
-        if dist2 is None:
-            dist2 = np.einsum("md,md->m", rel, rel)
-        drop = (rel @ (destination - position) < 0.0) & (dist2 > self._forget2)
-        if keep_pinned:
-            drop &= self._rec[:n, self._P] < 0.5
-        if drop.any():
+        if along is None or dist2 is None:
+            rel = self._rec[:n, : self.dimension] - position if offsets is None else offsets
+            if dist2 is None:
+                dist2 = np.einsum("md,md->m", rel, rel)
+            if along is None:
+                along = rel @ (destination - position)
+        drop = along < 0.0
+        drop &= dist2 > self._forget2
+        if np.count_nonzero(drop):
+            if keep_pinned:
+                drop &= self._rec[:n, self._P] < 0.5
             keep = ~drop
-            self._compact(keep)
+            if not keep.all():
+                self._compact(keep)
             return keep
         return ~drop
 

@@ -40,7 +40,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["goal_weight", "obstacle_weights", "APPROACH_CAP"]
+__all__ = ["goal_weight", "obstacle_weights", "coordinate_weights", "WeightKernel",
+           "APPROACH_CAP"]
 
 APPROACH_CAP = 10.0
 """Upper bound of ``d_a / r - 1`` in the approach factor."""
@@ -81,18 +82,112 @@ def obstacle_weights(
         approach_distance: ``d_a``, m.
         min_distance: distances are clamped here, m.
     """
-    r = np.maximum(distances, min_distance)
-    cos = (offsets @ heading) / r
-    half = 0.5 * (1.0 - behind_factor)
-    w = (behind_factor + half) + half * cos
-    # reach: 1 up to 0.75*influence, linear to 0 at influence
-    w *= np.minimum(np.maximum((influence - r) * (4.0 / influence), 0.0), 1.0)
-    along = offsets @ goal_direction
-    r2 = r * r
-    lat2 = r2 - np.where(along > 0.0, along * along, 0.0)
-    w /= 1.0 + np.maximum(lat2, 0.0) * (1.0 / (path_halfwidth * path_halfwidth))
-    if approach_gain > 0.0:
-        ahead = np.maximum(cos, 0.0)
-        rise = np.minimum(np.maximum(approach_distance / r - 1.0, 0.0), APPROACH_CAP)
-        w *= 1.0 + approach_gain * ahead * ahead * rise
-    return base * w
+    distances = np.asarray(distances, dtype=float)
+    w, _ = coordinate_weights(
+        distances * distances, offsets @ heading, offsets @ goal_direction,
+        base=base, behind_factor=behind_factor, influence=influence,
+        path_halfwidth=path_halfwidth, approach_gain=approach_gain,
+        approach_distance=approach_distance, min_distance=min_distance,
+    )
+    return w
+
+
+def coordinate_weights(
+    dist2: np.ndarray,
+    toward: np.ndarray,
+    along: np.ndarray,
+    *,
+    base: float,
+    behind_factor: float,
+    influence: float,
+    path_halfwidth: float,
+    approach_gain: float,
+    approach_distance: float,
+    min_distance: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`obstacle_weights` from precomputed projections.
+
+    Args:
+        dist2: (M,) squared distances of the coordinates from the vehicle, m^2.
+        toward: (M,) offsets projected on the heading reference, ``o_i . h``, m.
+        along: (M,) offsets projected on the goal direction, ``o_i . g``, m.
+        (keywords as in :func:`obstacle_weights`)
+
+    Returns:
+        ``(w, inv_r)``: the (M,) weights and the (M,) inverse clamped distances
+        ``1 / max(r_i, min_distance)``, 1/m (the repulsion needs them too).
+    """
+    kernel = WeightKernel(
+        base=base, behind_factor=behind_factor, influence=influence,
+        path_halfwidth=path_halfwidth, approach_gain=approach_gain,
+        approach_distance=approach_distance, min_distance=min_distance,
+    )
+    return kernel(np.asarray(dist2, dtype=float), np.asarray(toward, dtype=float),
+                  np.asarray(along, dtype=float))
+
+
+class WeightKernel:
+    """:func:`coordinate_weights` with its parameters fixed: the controller's hot path.
+
+    At the sizes of a vehicle's memory (tens of coordinates) the cost is the number of
+    numpy calls, not the arithmetic, so the formula is written as few whole-array
+    operations, most in place, with the constants stored once as 0-d arrays (a Python
+    float costs a conversion in every call). Same keywords as :func:`obstacle_weights`.
+    """
+
+    def __init__(
+        self, *, base: float, behind_factor: float, influence: float, path_halfwidth: float,
+        approach_gain: float, approach_distance: float, min_distance: float,
+    ) -> None:
+        half = 0.5 * (1.0 - behind_factor)
+        c = {
+            "r2_min": min_distance * min_distance,
+            "one": 1.0, "zero": 0.0, "four": 4.0,
+            "prio_slope": half * base, "prio_offset": (behind_factor + half) * base,
+            "reach_slope": -4.0 / influence,
+            "path_scale": 1.0 / (path_halfwidth * path_halfwidth),
+            "approach_distance": approach_distance, "cap": APPROACH_CAP,
+            "approach_gain": approach_gain,
+        }
+        for name, value in c.items():
+            setattr(self, "_" + name, np.array(float(value)))
+        self._approach = approach_gain > 0.0
+
+    def __call__(self, dist2: np.ndarray, toward: np.ndarray,
+                 along: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(w, inv_r)`` of :func:`coordinate_weights` for (M,) float arrays."""
+        mx, mn, mul = np.maximum, np.minimum, np.multiply
+        one, zero = self._one, self._zero
+        r2 = mx(dist2, self._r2_min)
+        r = np.sqrt(r2)
+        inv_r = np.divide(one, r)
+        cos = mul(toward, inv_r)
+        # priority, with the base weight folded in
+        w = mul(cos, self._prio_slope)
+        w += self._prio_offset
+        # reach: 1 up to 0.75*influence, linear to 0 at influence
+        r *= self._reach_slope
+        r += self._four
+        mn(r, one, out=r)
+        mx(r, zero, out=r)
+        w *= r
+        # path: lateral distance from the line towards the destination for coordinates
+        # ahead on it, the full distance behind it (r2 >= along^2: lat2 >= 0 up to rounding)
+        lat2 = mx(along, zero)
+        lat2 *= lat2
+        np.subtract(r2, lat2, out=lat2)
+        lat2 *= self._path_scale
+        lat2 += one
+        w /= lat2
+        if self._approach:
+            rise = mul(inv_r, self._approach_distance)
+            rise -= one
+            mx(rise, zero, out=rise)
+            mn(rise, self._cap, out=rise)
+            ahead = mx(cos, zero)
+            ahead *= ahead
+            ahead *= rise
+            ahead *= self._approach_gain
+            ahead += one
+            w *= ahead
+        return w, inv_r
