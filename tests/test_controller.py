@@ -13,6 +13,9 @@ from apfnav import AvoidanceController, Command, ControllerConfig, PlainPotentia
 from apfnav.errors import InputError
 from ideal_loop import circle_points, run_ideal, sphere_points
 
+# every test runs with the numpy code and with the compiled kernels (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("kernel_backend")
+
 CONTROLLERS = [AvoidanceController, PlainPotential]
 CFG = ControllerConfig(sensor_range=8.0)
 

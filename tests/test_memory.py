@@ -6,6 +6,9 @@ import pytest
 from apfnav.errors import ConfigError
 from apfnav.memory import ObstacleMemory
 
+# every test runs with the numpy code and with the compiled kernels (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("kernel_backend")
+
 X0 = np.zeros(2)
 GOAL = np.array([100.0, 0.0])
 
@@ -125,3 +128,16 @@ def test_detections_merging_into_one_entry_average_together():
     m.add(np.array([[5.4, 0.0], [5.0, 0.4]]), 1.0, X0, GOAL)  # both merge into entry 0
     np.testing.assert_allclose(m.points, [[(5.0 + 5.4 + 5.0) / 3, 0.4 / 3]])
     np.testing.assert_array_equal(m.last_seen, [1.0])
+
+
+@pytest.mark.parametrize("k", [20, 300])
+def test_thinning_keeps_the_first_point_of_each_cube(k):
+    rng = np.random.default_rng(k)
+    pts = rng.uniform(-3, 3, (k, 2))
+    m = ObstacleMemory(2, 1000, merge_distance=1.0, forget_distance=50.0)
+    seen, expected = set(), []
+    for i, cell in enumerate(np.floor(pts).tolist()):
+        if tuple(cell) not in seen:
+            seen.add(tuple(cell))
+            expected.append(i)
+    np.testing.assert_array_equal(m._first_per_cell(pts), expected)

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from apfnav import jit
 from apfnav.config import ControllerConfig, ResolvedConfig
 from apfnav.deadlock import DeadlockMonitor, escape_side
 from apfnav.errors import ConfigError, InputError
@@ -286,6 +287,17 @@ class AvoidanceController(_Base):
                 f"influence_distance: must exceed body_radius ({p.body_radius:g} m) with "
                 f"repulsion_law 'clearance', got {p.influence_distance:g}"
             )
+        # the compiled pass (apfnav.jit) covers the paper's logic; the clutter extensions
+        # that need the per-coordinate arrays run on numpy
+        self._jit = jit.enabled() and (
+            p.repulsion_law != "clearance" and p.descent != "lookahead"
+            and p.speed_clearance <= 0.0
+        )
+        if self._jit:
+            jit.warm_up()
+            consts = {**self._weights.constants, "forget2": p.forget_distance**2}
+            self._field_params = np.array([consts[name] for name in jit.FIELD_PARAMS])
+            self._drop = np.zeros(p.capacity, dtype=np.bool_)
         self._look = p.descent == "lookahead"
         if self._look:
             if self.dimension != 2:
@@ -327,7 +339,14 @@ class AvoidanceController(_Base):
         mem.add(det, t, x, self.destination)
         heading = g if escaping else self._heading_reference(state, g)
         n = len(mem)
-        if n:
+        if n and self._jit:
+            # forget, weights and repulsion in one compiled pass (apfnav.jit)
+            push = np.empty(self.dimension)
+            if jit.field_pass(mem.record_matrix, n, x, g, heading, self._field_params,
+                              escaping, r_d > 1e-12, push, self._drop):
+                mem.discard(self._drop[:n])
+            n = len(mem)
+        elif n:
             # the stored coordinates' geometry, once: offsets, squared distances and the
             # projections on the heading reference and the goal direction
             off = mem.offsets_from(x)
@@ -346,7 +365,10 @@ class AvoidanceController(_Base):
             w_d *= p.escape_goal_factor
         rc = max(r_d, p.min_distance)
         attract = (w_d / (rc * rc * rc)) * rel_d
-        if n:
+        if n and self._jit:
+            if p.braking_factor < 1.0 and not escaping:
+                push = self._steer_instead_of_braking(push, heading, g)
+        elif n:
             w, inv_r = self._weights(d2, np.dot(off, heading), along)
             w *= mem.gains
             if p.repulsion_law == "clearance":

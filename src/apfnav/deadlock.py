@@ -15,6 +15,7 @@ then up) when they push towards none.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -45,7 +46,7 @@ class DeadlockMonitor:
         self.alternation_steps = int(alternation_steps)
         self._hist: deque[tuple[float, float, float]] = deque()
         self._path = 0.0
-        self._last_pos: np.ndarray | None = None
+        self._last_pos: list[float] | None = None
         self._last_sign = 0
         self._flips = 0
         self._flip_r0 = 0.0
@@ -69,10 +70,10 @@ class DeadlockMonitor:
             distance_to_goal: m.
             goalward: component of the commanded direction along the goal direction.
         """
+        here = position.tolist()
         if self._last_pos is not None:
-            d = position - self._last_pos
-            self._path += float(np.sqrt(d @ d))
-        self._last_pos = position
+            self._path += math.dist(here, self._last_pos)
+        self._last_pos = here
         hist = self._hist
         hist.append((t, distance_to_goal, self._path))
         while len(hist) > 2 and t - hist[1][0] >= self.window:

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from apfnav import jit
 from apfnav.errors import ConfigError
 
 __all__ = ["ObstacleMemory", "MAX_MERGE_COUNT"]
@@ -110,6 +111,17 @@ class ObstacleMemory:
         return self._rec[: self._n, : self.dimension] - position
 
     @property
+    def record_matrix(self) -> np.ndarray:
+        """The (capacity, D + 5) record matrix itself (rows ``[:len(self)]`` live; columns:
+        coordinates, merge count, time last seen, pinned, gain, virtual), for compiled
+        kernels (:mod:`apfnav.jit`). Do not resize it."""
+        return self._rec
+
+    def discard(self, drop: np.ndarray) -> None:
+        """Remove the entries where the (M,) bool mask ``drop`` is True (order kept)."""
+        self._compact(~np.asarray(drop, dtype=bool))
+
+    @property
     def pinned(self) -> np.ndarray:
         """(M,) bool, True for pinned entries."""
         return self._rec[: self._n, self._P] > 0.5
@@ -145,7 +157,17 @@ class ObstacleMemory:
         if k == 0:
             return
         n, D = self._n, self.dimension
-        if n:
+        if n and jit.enabled():
+            detections = np.ascontiguousarray(detections)
+            merged = np.empty(k, dtype=np.bool_)
+            hits = jit.merge(self._rec, n, detections, self._merge2, t,
+                             float(MAX_MERGE_COUNT), merged)
+            if hits == k:
+                return
+            if hits:
+                detections = detections[~merged]
+                k = detections.shape[0]
+        elif n:
             rec = self._rec[:n]
             diff = detections[:, None, :] - rec[None, :, :D]
             d2 = np.einsum("nmd,nmd->nm", diff, diff)
@@ -192,6 +214,11 @@ class ObstacleMemory:
 
     def _first_per_cell(self, points: np.ndarray) -> np.ndarray:
         """Sorted indices of the first point in each cube of side ``merge_distance``."""
+        if points.shape[0] <= 32:  # a sonar's few returns: a dict of cube indices is cheaper
+            first: dict[tuple[float, ...], int] = {}
+            for i, cell in enumerate(np.floor(points / self.merge_distance).tolist()):
+                first.setdefault(tuple(cell), i)
+            return np.fromiter(first.values(), dtype=np.intp, count=len(first))
         cells = np.floor(points / self.merge_distance).astype(np.int64)
         cells -= cells.min(axis=0)
         span = cells.max(axis=0) + 1

@@ -146,11 +146,13 @@ class WeightKernel:
             "prio_slope": half * base, "prio_offset": (behind_factor + half) * base,
             "reach_slope": -4.0 / influence,
             "path_scale": 1.0 / (path_halfwidth * path_halfwidth),
-            "approach_distance": approach_distance, "cap": APPROACH_CAP,
+            "approach_distance": approach_distance, "approach_cap": APPROACH_CAP,
             "approach_gain": approach_gain,
         }
-        for name, value in c.items():
-            setattr(self, "_" + name, np.array(float(value)))
+        self.constants: dict[str, float] = {k: float(v) for k, v in c.items()}
+        """The prepared constants, by name (plain floats)."""
+        for name, value in self.constants.items():
+            setattr(self, "_" + name, np.array(value))
         self._approach = approach_gain > 0.0
 
     def __call__(self, dist2: np.ndarray, toward: np.ndarray,
@@ -183,7 +185,7 @@ class WeightKernel:
             rise = mul(inv_r, self._approach_distance)
             rise -= one
             mx(rise, zero, out=rise)
-            mn(rise, self._cap, out=rise)
+            mn(rise, self._approach_cap, out=rise)
             ahead = mx(cos, zero)
             ahead *= ahead
             ahead *= rise

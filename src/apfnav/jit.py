@@ -1,0 +1,229 @@
+"""Compiled kernels for the controller's hot path (optional: ``pip install "apfnav[fast]"``).
+
+At the memory sizes of a vehicle (tens of stored coordinates) a numpy step costs what its
+~50 numpy calls cost, not their arithmetic. With `numba <https://numba.pydata.org>`_
+installed, two loops replace them:
+
+- :func:`merge`: the merge of :meth:`apfnav.memory.ObstacleMemory.add` (nearest entry of
+  each detection, running mean, merge count, time last seen);
+- :func:`field_pass`: the controller's per-step pass over the stored coordinates: the
+  forget rule of :meth:`~apfnav.memory.ObstacleMemory.forget`, the weights of
+  :mod:`apfnav.weights` and the repulsion of :func:`apfnav.field.repulsion`, in one loop.
+
+They compute the same formulas in the same order as the numpy code; results agree with
+it to rounding (the numpy code's BLAS products may round differently in the last bit), so
+a closed-loop run with and without the kernels can differ in late digits. Same input, same
+output, either way.
+
+The kernels are used when numba imports and the environment variable ``APFNAV_JIT`` is not
+``0``; :func:`enabled` tells, :func:`set_enabled` overrides (for controllers constructed
+afterwards). They are compiled by the first controller constructed in a process (about 3 s
+the first time, about 0.5 s once numba has cached them on disk; :func:`warm_up` does it
+explicitly), so no control step pays for it. numba is never imported otherwise.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+__all__ = ["enabled", "set_enabled", "warm_up", "merge", "field_pass", "FIELD_PARAMS"]
+
+FIELD_PARAMS = ("r2_min", "prio_slope", "prio_offset", "reach_slope", "path_scale",
+                "approach_distance", "approach_gain", "approach_cap", "forget2")
+"""Order of the entries of :func:`field_pass`'s ``params`` array."""
+
+_state: dict[str, Any] = {}
+
+
+def enabled() -> bool:
+    """True when the compiled kernels are used (numba importable, ``APFNAV_JIT`` != 0)."""
+    if "on" not in _state:
+        on = os.environ.get("APFNAV_JIT", "1").strip() != "0"
+        if on:
+            try:
+                import numba  # noqa: F401
+            except ImportError:
+                on = False
+        _state["on"] = on
+    return _state["on"]
+
+
+def set_enabled(on: bool | None) -> None:
+    """Use the kernels (True; needs numba), the numpy code (False), or decide again from
+    the environment (None). Controllers constructed afterwards follow it."""
+    if on is None:
+        _state.pop("on", None)
+        return
+    if on:
+        try:
+            import numba  # noqa: F401
+        except ImportError as exc:
+            raise ImportError('apfnav.jit: numba is not installed (pip install "apfnav[fast]")'
+                              ) from exc
+    _state["on"] = bool(on)
+
+
+def _compiled() -> tuple[Any, Any]:
+    if "kernels" not in _state:
+        from numba import njit
+
+        _state["kernels"] = (njit(cache=True, nogil=True)(_merge_py),
+                             njit(cache=True, nogil=True)(_field_pass_py))
+    return _state["kernels"]
+
+
+def warm_up() -> bool:
+    """Compile the kernels now (a no-op without numba); returns :func:`enabled`."""
+    if not enabled():
+        return False
+    for dim in (2, 3):
+        rec = np.zeros((2, dim + 5))
+        rec[:, dim] = 1.0
+        rec[:, dim + 3] = 1.0
+        merge(rec, 1, np.zeros((1, dim)), 1.0, 0.0, 16.0, np.zeros(1, dtype=np.bool_))
+        field_pass(rec, 1, np.ones(dim), np.ones(dim), np.ones(dim), np.ones(len(FIELD_PARAMS)),
+                   True, True, np.zeros(dim), np.zeros(2, dtype=np.bool_))
+    return True
+
+
+def merge(rec: np.ndarray, n: int, det: np.ndarray, merge2: float, t: float,
+          max_count: float, merged: np.ndarray) -> int:
+    """Merge detections into the record matrix of an ObstacleMemory, in place.
+
+    Args:
+        rec: (capacity, D + 5) record matrix (coordinates, count, last seen, pinned, gain,
+            virtual); rows ``[:n]`` are live.
+        n: live rows (>= 1).
+        det: (k, D) finite detections, m.
+        merge2: squared merge distance, m^2.
+        t: time, s.
+        max_count: cap on the merge count.
+        merged: (k,) bool output, True for the detections merged.
+
+    Returns:
+        How many detections merged.
+    """
+    return _compiled()[0](rec, n, det, merge2, t, max_count, merged)
+
+
+def field_pass(rec: np.ndarray, n: int, x: np.ndarray, g: np.ndarray, h: np.ndarray,
+               params: np.ndarray, keep_pinned: bool, can_forget: bool, push: np.ndarray,
+               drop: np.ndarray) -> int:
+    """Forget rule, weights and repulsion over the live rows of a record matrix.
+
+    Args:
+        rec, n: as in :func:`merge`.
+        x: (D,) vehicle position, m.
+        g: (D,) unit direction to the destination.
+        h: (D,) unit heading reference.
+        params: (len(FIELD_PARAMS),) constants, in :data:`FIELD_PARAMS` order.
+        keep_pinned: pinned rows are never forgotten.
+        can_forget: False when the destination direction is undefined (at the goal).
+        push: (D,) output, ``-sum_i w_i grad P_i`` over the rows kept, 1/m^2.
+        drop: (>= n,) bool output, True for the rows to forget (they add no push).
+
+    Returns:
+        How many rows are to be forgotten.
+    """
+    return _compiled()[1](rec, n, x, g, h, params, keep_pinned, can_forget, push, drop)
+
+
+# -- the kernels, as plain Python (numba compiles them; they also run uncompiled) ---------
+def _merge_py(rec, n, det, merge2, t, max_count, merged):  # pragma: no cover - compiled
+    k, D = det.shape
+    nearest = np.empty(k, np.int64)
+    hits = 0
+    for a in range(k):
+        best = np.inf
+        bj = 0
+        for j in range(n):
+            s = 0.0
+            for d in range(D):
+                q = det[a, d] - rec[j, d]
+                s += q * q
+            if s < best:
+                best = s
+                bj = j
+        nearest[a] = bj
+        merged[a] = best < merge2
+        if merged[a]:
+            hits += 1
+    if hits == 0:
+        return 0
+    count = np.zeros(n, np.int64)
+    unique = True
+    for a in range(k):
+        if merged[a]:
+            count[nearest[a]] += 1
+            if count[nearest[a]] > 1:
+                unique = False
+    if unique:  # each merged detection has its own entry: the running mean
+        for a in range(k):
+            if merged[a]:
+                j = nearest[a]
+                c1 = rec[j, D] + 1.0
+                for d in range(D):
+                    rec[j, d] += (det[a, d] - rec[j, d]) / c1
+                rec[j, D] = min(c1, max_count)
+                rec[j, D + 1] = t
+        return hits
+    sums = np.zeros((n, D))
+    for a in range(k):
+        if merged[a]:
+            for d in range(D):
+                sums[nearest[a], d] += det[a, d]
+    for j in range(n):
+        if count[j]:
+            c = rec[j, D]
+            h = float(count[j])
+            for d in range(D):
+                rec[j, d] = (c * rec[j, d] + sums[j, d]) / (c + h)
+            rec[j, D] = min(c + h, max_count)
+            rec[j, D + 1] = t
+    return hits
+
+
+def _field_pass_py(rec, n, x, g, h, params, keep_pinned, can_forget, push,
+                   drop):  # pragma: no cover - compiled
+    D = x.shape[0]
+    r2_min, prio_slope, prio_offset, reach_slope = params[0], params[1], params[2], params[3]
+    path_scale, approach_distance, approach_gain = params[4], params[5], params[6]
+    approach_cap, forget2 = params[7], params[8]
+    for d in range(D):
+        push[d] = 0.0
+    dropped = 0
+    for i in range(n):
+        d2 = 0.0
+        along = 0.0
+        toward = 0.0
+        for d in range(D):
+            o = rec[i, d] - x[d]
+            d2 += o * o
+            along += o * g[d]
+            toward += o * h[d]
+        if (can_forget and along < 0.0 and d2 > forget2
+                and not (keep_pinned and rec[i, D + 2] > 0.5)):
+            drop[i] = True
+            dropped += 1
+            continue
+        drop[i] = False
+        r2 = max(d2, r2_min)
+        r = np.sqrt(r2)
+        inv_r = 1.0 / r
+        cos = toward * inv_r
+        w = cos * prio_slope + prio_offset
+        w *= max(min(r * reach_slope + 4.0, 1.0), 0.0)
+        ahead_on_line = max(along, 0.0)
+        w /= (r2 - ahead_on_line * ahead_on_line) * path_scale + 1.0
+        if approach_gain > 0.0:
+            rise = min(max(inv_r * approach_distance - 1.0, 0.0), approach_cap)
+            a = max(cos, 0.0)
+            w *= a * a * rise * approach_gain + 1.0
+        w *= rec[i, D + 3]
+        c = inv_r * inv_r * inv_r * w
+        for d in range(D):
+            push[d] -= c * (rec[i, d] - x[d])
+    return dropped

@@ -1,0 +1,97 @@
+"""Tests of apfnav.jit: the compiled kernels agree with the numpy code."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from apfnav import AvoidanceController, ControllerConfig, jit
+from apfnav.memory import ObstacleMemory
+
+numba = pytest.importorskip("numba")
+
+
+@pytest.fixture(autouse=True)
+def _restore():
+    yield
+    jit.set_enabled(None)
+
+
+def _memory_run(on, dim, seed):
+    jit.set_enabled(on)
+    rng = np.random.default_rng(seed)
+    m = ObstacleMemory(dim, 40, merge_distance=0.8, forget_distance=6.0)
+    goal = np.full(dim, 50.0)
+    for step in range(150):
+        x = np.full(dim, 0.2 * step)
+        near = rng.uniform(-8, 8, (rng.integers(0, 6), dim)) + x
+        again = m.points[rng.integers(0, len(m), 3)] if len(m) else near[:0]
+        det = np.concatenate([near, again + rng.normal(0, 0.2, again.shape)])
+        if step % 7 == 0 and len(det):
+            det = np.concatenate([det, det[:1] + 0.1])  # two detections on one entry
+        m.add(det, float(step), x, goal)
+        m.forget(x, goal)
+    return m
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_merge_kernel_matches_numpy(dim, seed):
+    a, b = _memory_run(False, dim, seed), _memory_run(True, dim, seed)
+    assert len(a) == len(b) > 0
+    np.testing.assert_allclose(b.points, a.points, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(b.last_seen, a.last_seen)
+    np.testing.assert_array_equal(b.record_matrix[: len(b), dim], a.record_matrix[: len(a), dim])
+
+
+def _commands(on, dim, cfg, seed):
+    jit.set_enabled(on)
+    rng = np.random.default_rng(seed)
+    goal = np.zeros(dim)
+    goal[0] = 200.0
+    ctrl = AvoidanceController(cfg, goal)
+    assert ctrl._jit is on
+    obstacles = rng.uniform([10] + [-6] * (dim - 1), [190] + [6] * (dim - 1), (60, dim))
+    out = []
+    x = np.zeros(dim)
+    for k in range(600):
+        x = x + np.r_[0.3, rng.normal(0, 0.05, dim - 1)]  # a wobbly open-loop track
+        seen = obstacles[np.linalg.norm(obstacles - x, axis=1) < cfg.sensor_range]
+        det = seen + rng.normal(0, 0.1, seen.shape)
+        out.append(ctrl.step(x, det, 0.2 * k))
+    return out
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("cfg", [
+    ControllerConfig(sensor_range=15.0),
+    ControllerConfig(sensor_range=15.0, braking_factor=0.6, w_o=0.3, deadlock_window=4.0),
+], ids=["default", "auv-like"])
+def test_controller_commands_match_numpy(dim, cfg):
+    a, b = _commands(False, dim, cfg, 4), _commands(True, dim, cfg, 4)
+    assert [c.mode for c in a] == [c.mode for c in b]
+    assert [c.memory_size for c in a] == [c.memory_size for c in b]
+    assert any(c.memory_size for c in a)
+    np.testing.assert_allclose([c.direction for c in b], [c.direction for c in a],
+                               rtol=0, atol=1e-9)
+
+
+def test_clutter_extensions_stay_on_numpy():
+    jit.set_enabled(True)
+    cfg = ControllerConfig(sensor_range=5.0, speed_clearance=1.0)
+    assert not AvoidanceController(cfg, np.array([10.0, 0.0]))._jit
+    assert AvoidanceController(ControllerConfig(), np.array([10.0, 0.0]))._jit
+
+
+def test_environment_switch_turns_the_kernels_off():
+    code = "from apfnav import jit; print(jit.enabled())"
+    env = {**os.environ, "APFNAV_JIT": "0"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True).stdout
+    assert out.strip() == "False"
+    env["APFNAV_JIT"] = "1"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True).stdout
+    assert out.strip() == "True"
