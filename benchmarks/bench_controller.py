@@ -17,7 +17,9 @@ mode as a moving vehicle would:
   near it pinned.
 
 Merge, forget, weights, gradient and the deadlock monitor run in all three. The last
-column is the share of steps in ``track`` mode.
+column is the share of steps in ``track`` mode. Each row is measured with the numpy code
+and, when numba is installed (``pip install "apfnav[fast]"``), with the compiled kernels
+of ``apfnav.jit``.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import time
 
 import numpy as np
 
-from apfnav import AvoidanceController, ControllerConfig, PlainPotential
+from apfnav import AvoidanceController, ControllerConfig, PlainPotential, jit
 
 
 def bench(dim: int, size: int, repeat: int, cls=AvoidanceController,
@@ -66,17 +68,23 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3000)
     args = ap.parse_args()
-    print(f"{'controller':<20} {'regime':<7} {'dim':>3} {'memory':>6} {'median us/step':>15} "
-          f"{'track':>6}")
-    for regime in ("steady", "insert", "escape"):
-        for dim in (2, 3):
-            for size in (8, 64, 512):
-                us, share = bench(dim, size, args.repeat, AvoidanceController, regime)
-                print(f"{'AvoidanceController':<20} {regime:<7} {dim:>3} {size:>6} {us:>15.1f} "
-                      f"{share:>6.0%}")
+    jit.set_enabled(None)  # as the environment says (APFNAV_JIT, numba installed)
+    backends = ["numpy", "jit"] if jit.enabled() else ["numpy"]
+    print(f"{'controller':<20} {'backend':<7} {'regime':<7} {'dim':>3} {'memory':>6} "
+          f"{'median us/step':>15} {'track':>6}")
+    for backend in backends:
+        jit.set_enabled(backend == "jit")
+        for regime in ("steady", "insert", "escape"):
+            for dim in (2, 3):
+                for size in (8, 64, 512):
+                    us, share = bench(dim, size, args.repeat, AvoidanceController, regime)
+                    print(f"{'AvoidanceController':<20} {backend:<7} {regime:<7} {dim:>3} "
+                          f"{size:>6} {us:>15.1f} {share:>6.0%}")
+    jit.set_enabled(False)
     for dim in (2, 3):  # reference: eq. 1-4 on the 3 detections alone
         us, share = bench(dim, 8, args.repeat, PlainPotential)
-        print(f"{'PlainPotential':<20} {'-':<7} {dim:>3} {'-':>6} {us:>15.1f} {share:>6.0%}")
+        print(f"{'PlainPotential':<20} {'numpy':<7} {'-':<7} {dim:>3} {'-':>6} {us:>15.1f} "
+              f"{share:>6.0%}")
 
 
 if __name__ == "__main__":

@@ -32,7 +32,9 @@ def _memory_run(on, dim, seed):
         if step % 7 == 0 and len(det):
             det = np.concatenate([det, det[:1] + 0.1])  # two detections on one entry
         m.add(det, float(step), x, goal)
-        m.forget(x, goal)
+        if step % 30 == 10:
+            m.pin_near(x, 4.0)
+        m.forget(x, goal, keep_pinned=step % 60 < 40)
     return m
 
 
@@ -44,6 +46,7 @@ def test_merge_kernel_matches_numpy(dim, seed):
     np.testing.assert_allclose(b.points, a.points, rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(b.last_seen, a.last_seen)
     np.testing.assert_array_equal(b.record_matrix[: len(b), dim], a.record_matrix[: len(a), dim])
+    np.testing.assert_array_equal(b.pinned, a.pinned)
 
 
 def _commands(on, dim, cfg, seed):

@@ -141,3 +141,10 @@ def test_thinning_keeps_the_first_point_of_each_cube(k):
             seen.add(tuple(cell))
             expected.append(i)
     np.testing.assert_array_equal(m._first_per_cell(pts), expected)
+
+
+def test_full_memory_drops_the_farther_of_two_entries_behind():
+    m = ObstacleMemory(2, 3, merge_distance=0.1, forget_distance=1e9)
+    m.add(np.array([[-20.0, 0.0], [-5.0, 0.0], [10.0, 0.0]]), 0.0, X0, GOAL)  # older far one first
+    m.add(np.array([[12.0, 1.0]]), 1.0, X0, GOAL)
+    assert {tuple(p) for p in m.points} == {(-5.0, 0.0), (10.0, 0.0), (12.0, 1.0)}

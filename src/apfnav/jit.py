@@ -6,6 +6,8 @@ installed, two loops replace them:
 
 - :func:`merge`: the merge of :meth:`apfnav.memory.ObstacleMemory.add` (nearest entry of
   each detection, running mean, merge count, time last seen);
+- :func:`insert_full`: the capacity rule of ``add`` when the list is full (rank, then
+  distance, stable);
 - :func:`field_pass`: the controller's per-step pass over the stored coordinates: the
   forget rule of :meth:`~apfnav.memory.ObstacleMemory.forget`, the weights of
   :mod:`apfnav.weights` and the repulsion of :func:`apfnav.field.repulsion`, in one loop.
@@ -29,7 +31,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["enabled", "set_enabled", "warm_up", "merge", "field_pass", "FIELD_PARAMS"]
+__all__ = ["enabled", "set_enabled", "warm_up", "merge", "insert_full", "field_pass",
+           "FIELD_PARAMS"]
 
 FIELD_PARAMS = ("r2_min", "prio_slope", "prio_offset", "reach_slope", "path_scale",
                 "approach_distance", "approach_gain", "approach_cap", "forget2")
@@ -70,8 +73,8 @@ def _compiled() -> tuple[Any, Any]:
     if "kernels" not in _state:
         from numba import njit
 
-        _state["kernels"] = (njit(cache=True, nogil=True)(_merge_py),
-                             njit(cache=True, nogil=True)(_field_pass_py))
+        _state["kernels"] = tuple(njit(cache=True, nogil=True)(f)
+                                  for f in (_merge_py, _field_pass_py, _insert_full_py))
     return _state["kernels"]
 
 
@@ -86,6 +89,10 @@ def warm_up() -> bool:
         merge(rec, 1, np.zeros((1, dim)), 1.0, 0.0, 16.0, np.zeros(1, dtype=np.bool_))
         field_pass(rec, 1, np.ones(dim), np.ones(dim), np.ones(dim), np.ones(len(FIELD_PARAMS)),
                    True, True, np.zeros(dim), np.zeros(2, dtype=np.bool_))
+        fixed = np.ones(dim)
+        fixed.flags.writeable = False  # a controller's destination is read-only
+        for dest in (np.ones(dim), fixed):
+            insert_full(rec.copy(), 1, rec[:1].copy(), np.zeros(dim), dest, True)
     return True
 
 
@@ -107,6 +114,16 @@ def merge(rec: np.ndarray, n: int, det: np.ndarray, merge2: float, t: float,
         How many detections merged.
     """
     return _compiled()[0](rec, n, det, merge2, t, max_count, merged)
+
+
+def insert_full(rec: np.ndarray, n: int, new: np.ndarray, position: np.ndarray,
+                destination: np.ndarray, by_goal: bool) -> int:
+    """Insert the rows ``new`` (k, D + 5) into a full record matrix, keeping the ``capacity``
+    most relevant of the ``n + k`` rows in their order (the rule of
+    :class:`~apfnav.memory.ObstacleMemory`: pinned first, then ahead of the vehicle relative
+    to ``destination`` (if ``by_goal``), then nearer; exact ties keep the older row).
+    Returns the number of rows kept."""
+    return _compiled()[2](rec, n, new, position, destination, by_goal)
 
 
 def field_pass(rec: np.ndarray, n: int, x: np.ndarray, g: np.ndarray, h: np.ndarray,
@@ -227,3 +244,34 @@ def _field_pass_py(rec, n, x, g, h, params, keep_pinned, can_forget, push,
         for d in range(D):
             push[d] -= c * (rec[i, d] - x[d])
     return dropped
+
+
+def _insert_full_py(rec, n, new, position, destination, by_goal):  # pragma: no cover
+    cap = rec.shape[0]
+    D = position.shape[0]
+    total = n + new.shape[0]
+    rows = np.empty((total, rec.shape[1]))
+    rows[:n] = rec[:n]
+    rows[n:] = new
+    dist2 = np.empty(total)
+    rank = np.ones(total)
+    for i in range(total):
+        s = 0.0
+        along = 0.0
+        for d in range(D):
+            o = rows[i, d] - position[d]
+            s += o * o
+            along += o * (destination[d] - position[d])
+        dist2[i] = s
+        if by_goal and along < 0.0:
+            rank[i] = 2.0
+        if rows[i, D + 2] > 0.5:
+            rank[i] = 0.0
+    # lexicographic (rank, dist2), stable: a stable sort by the minor key, then the major
+    order = np.argsort(dist2, kind="mergesort")
+    order = order[np.argsort(rank[order], kind="mergesort")]
+    keep = np.sort(order[: min(cap, total)])
+    m = keep.shape[0]
+    for i in range(m):
+        rec[i] = rows[keep[i]]
+    return m

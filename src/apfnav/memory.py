@@ -41,8 +41,6 @@ __all__ = ["ObstacleMemory", "MAX_MERGE_COUNT"]
 MAX_MERGE_COUNT = 16
 """Cap on the mass of an entry in its running mean: a new hit always moves it by >= 1/17."""
 
-_BEHIND = 1e30  # added to the squared distance of an entry behind the vehicle
-
 _ARANGE = np.arange(64)
 
 
@@ -158,7 +156,8 @@ class ObstacleMemory:
             return
         n, D = self._n, self.dimension
         if n and jit.enabled():
-            detections = np.ascontiguousarray(detections)
+            if not (detections.flags.c_contiguous and detections.flags.writeable):
+                detections = detections.copy()  # the kernel's compiled array type
             merged = np.empty(k, dtype=np.bool_)
             hits = jit.merge(self._rec, n, detections, self._merge2, t,
                              float(MAX_MERGE_COUNT), merged)
@@ -207,7 +206,11 @@ class ObstacleMemory:
         new[:, :D] = detections
         new[:, D:] = (1.0, t, 0.0, 1.0, 0.0)
         if n + k > self.capacity:
-            self._insert_full(new, position, destination)
+            if jit.enabled():
+                self._n = jit.insert_full(self._rec, n, new, position, destination,
+                                          self.relevance == "goal")
+            else:
+                self._insert_full(new, position, destination)
         else:
             self._rec[n : n + k] = new
             self._n = n + k
@@ -233,12 +236,13 @@ class ObstacleMemory:
         D = self.dimension
         rec = np.concatenate([self._rec[: self._n], new])
         rel = rec[:, :D] - position
-        score = np.einsum("md,md->m", rel, rel)
+        dist2 = np.einsum("md,md->m", rel, rel)
+        rank = np.ones(rec.shape[0])  # pinned 0, then ahead 1, then behind 2
         if self.relevance == "goal":
-            score[rel @ (destination - position) < 0.0] += _BEHIND  # behind after every ahead
-        score[rec[:, D + 2] > 0.5] = -1.0  # pinned first
-        # stable sort: exact ties keep the older (lower index) entry
-        keep = np.sort(np.argsort(score, kind="stable")[: self.capacity])
+            rank[rel @ (destination - position) < 0.0] = 2.0
+        rank[rec[:, D + 2] > 0.5] = 0.0
+        # by rank, then distance; lexsort is stable: exact ties keep the older entry
+        keep = np.sort(np.lexsort((dist2, rank))[: self.capacity])
         m = keep.shape[0]
         self._rec[:m] = rec[keep]
         self._n = m
