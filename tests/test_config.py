@@ -33,3 +33,40 @@ def test_with_overrides_rejects_unknown_names():
     assert ControllerConfig().with_overrides(w_o=0.2).w_o == 0.2
     with pytest.raises(ConfigError, match="w_oo"):
         ControllerConfig().with_overrides(w_oo=0.2)
+
+
+def test_with_overrides_names_the_unknown_field_and_the_closest_valid_one():
+    with pytest.raises(ConfigError) as err:
+        ControllerConfig().with_overrides(w_oo=1)
+    text = str(err.value)
+    assert text.startswith("w_oo: unknown controller parameter (did you mean 'w_o'?)")
+    assert isinstance(err.value, ValueError) and "valid: sensor_range, " in text
+    with pytest.raises(ConfigError) as err:  # every unknown name, each with its own hint
+        ControllerConfig().with_overrides(w_o=0.5, capcity=3, zzz=1)
+    text = str(err.value)
+    assert "capcity: unknown controller parameter (did you mean 'capacity'?)" in text
+    assert "zzz: unknown controller parameter;" in text
+
+
+def test_direct_constructor_keeps_the_standard_type_error():
+    with pytest.raises(TypeError, match="w_oo"):
+        ControllerConfig(w_oo=1)
+
+
+def test_controller_table_of_a_scenario_file_suggests_the_closest_name():
+    from apfnav.errors import ScenarioError
+    from apfnav.scenarios import load_scenario, parse_scenario
+
+    text = load_scenario("deadlock-2d").to_toml() + "\n[controller]\nw_oo = 1\n"
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(text, "mine.toml")
+    assert "mine.toml: controller.w_oo: unknown ControllerConfig parameter 'w_oo'; " \
+           "did you mean 'w_o'?" in str(err.value)
+
+
+def test_sequential_with_overrides_suggests_too():
+    from apfnav.baselines.sequential import SequentialConfig
+
+    with pytest.raises(ConfigError, match=r"turn_angl: unknown sequential parameter "
+                                          r"\(did you mean 'turn_angle'\?\)"):
+        SequentialConfig().with_overrides(turn_angl=1)

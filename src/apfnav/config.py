@@ -13,7 +13,7 @@ import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
-from apfnav.errors import ConfigError
+from apfnav.errors import ConfigError, unknown_names
 
 __all__ = ["CHOICES", "ControllerConfig", "ResolvedConfig", "DERIVED_FROM_SENSOR_RANGE"]
 
@@ -197,13 +197,10 @@ class ControllerConfig:
 
     def with_overrides(self, **overrides: Any) -> ControllerConfig:
         """A copy with some fields replaced; unknown names raise :class:`ConfigError`."""
-        valid = {f.name for f in fields(self)}
-        unknown = sorted(set(overrides) - valid)
+        valid = [f.name for f in fields(self) if f.init]
+        unknown = [k for k in overrides if k not in valid]
         if unknown:
-            raise ConfigError(
-                f"unknown controller parameter(s) {', '.join(unknown)}; "
-                f"valid: {', '.join(sorted(valid))}"
-            )
+            raise ConfigError(unknown_names(unknown, valid, "controller parameter"))
         return replace(self, **overrides)
 
 

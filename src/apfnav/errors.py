@@ -13,6 +13,7 @@ __all__ = [
     "ScenarioError",
     "SuiteError",
     "MissingExtraError",
+    "unknown_names",
 ]
 
 
@@ -38,6 +39,23 @@ class SuiteError(ApfnavError, ValueError):
 
 class MissingExtraError(ApfnavError, ImportError):
     """An optional dependency is not installed; the message names the extra to install."""
+
+
+def unknown_names(unknown, valid, noun: str = "parameter") -> str:
+    """``name: unknown <noun> (did you mean 'close'?)`` per unknown name, then the valid ones.
+
+    ``unknown`` and ``valid`` are iterables of names (``valid`` in the order to list them);
+    the closest valid name comes from :func:`difflib.get_close_matches`.
+    """
+    import difflib
+
+    valid = list(valid)
+    parts = []
+    for name in unknown:
+        close = difflib.get_close_matches(str(name), valid, n=1, cutoff=0.6)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        parts.append(f"{name}: unknown {noun}{hint}")
+    return f"{'; '.join(parts)}; valid: {', '.join(valid)}"
 
 
 def require(module: str, extra: str):

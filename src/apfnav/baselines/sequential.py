@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from apfnav.controller import Command, _as_detections, _as_vector
-from apfnav.errors import ConfigError, InputError
+from apfnav.errors import ConfigError, InputError, unknown_names
 
 __all__ = ["SequentialConfig", "SequentialOperation", "PHASES"]
 
@@ -99,13 +99,10 @@ class SequentialConfig:
 
     def with_overrides(self, **overrides: Any) -> SequentialConfig:
         """A copy with some fields replaced; unknown names raise :class:`ConfigError`."""
-        valid = {f.name for f in fields(self)}
-        unknown = sorted(set(overrides) - valid)
+        valid = [f.name for f in fields(self) if f.init]
+        unknown = [k for k in overrides if k not in valid]
         if unknown:
-            raise ConfigError(
-                f"unknown sequential parameter(s) {', '.join(unknown)}; "
-                f"valid: {', '.join(sorted(valid))}"
-            )
+            raise ConfigError(unknown_names(unknown, valid, "sequential parameter"))
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update(overrides)
         return SequentialConfig(**values)
