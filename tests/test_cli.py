@@ -197,13 +197,14 @@ def test_validate_reports_each_problem_on_one_line(files, capsys):
     cap = capsys.readouterr()
     assert_clean_error(cap.err)
     lines = cap.err.strip().splitlines()
-    bad = [ln for ln in lines if ln.startswith(f"{files['bad']}: ")]
+    assert all(ln.startswith("error: ") for ln in lines)  # as every other command
+    bad = [ln for ln in lines if ln.startswith(f"error: {files['bad']}: ")]
     assert len(bad) >= 2  # the negative radius and the unknown sensor model
     assert any("obstacles[0].radius" in ln for ln in bad)
     assert any("sensor" in ln for ln in bad)
-    assert any(ln.startswith(f"{missing}: ") for ln in lines)
-    for ln in bad:  # file: field: message
-        assert len(ln.split(": ", 2)) == 3
+    assert any(ln.startswith(f"error: {missing}: ") for ln in lines)
+    for ln in bad:  # error: file: field: message
+        assert len(ln.split(": ", 3)) == 4
 
 
 def test_validate_needs_a_file(capsys):
@@ -273,7 +274,7 @@ def test_run_out_writes_every_file(files, tmp_path, capsys):
     (["run", "deadlock-2d", "--seed", "x"], "--seed"),
     (["run", "deadlock-2d", "--controller", "sequential"], "3D"),
     (["run", "deadlock-2d", "--no-such-option"], "--no-such-option"),
-    (["run"], "scenario"),
+    (["run"], "SCENARIO: required argument is missing"),
 ])
 def test_run_errors_exit_2_with_one_line(args, needle, capsys):
     assert main(args) == 2

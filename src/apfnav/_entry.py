@@ -13,7 +13,7 @@ def main() -> int:
         from apfnav.cli import main as cli_main
     except ImportError as exc:
         missing = getattr(exc, "name", None) or str(exc)
-        print(f"apfnav: error: the command needs the 'cli' extra ({missing} is not "
+        print(f"error: the command needs the 'cli' extra ({missing} is not "
               "installed): pip install 'apfnav[cli]'", file=sys.stderr)
         return 2
     return cli_main()

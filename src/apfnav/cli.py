@@ -11,16 +11,17 @@
 
 Conventions: results go to stdout, messages and progress to stderr; a user mistake
 (unknown scenario, missing file, bad option value) prints one line per problem on
-stderr and exits with code 2, never a traceback (an internal error exits with 1, its
-traceback shown only with ``APFNAV_DEBUG=1``); Ctrl-C exits with 130 and leaves no
-half-written file (every file is written to a temporary name and renamed). Heavy modules
-(the simulator, matplotlib) are imported inside the commands, so ``apfnav --help`` is fast.
+stderr, ``error: <file, option or argument>: <what was expected, what was got>`` (see
+:mod:`apfnav._cli_common`), and exits with code 2, never a traceback (an internal error
+exits with 1, its traceback shown only with ``APFNAV_DEBUG=1``); Ctrl-C exits with 130
+and leaves no half-written file (every file is written to a temporary name and
+renamed). Heavy modules (the simulator, matplotlib) are imported inside the commands,
+so ``apfnav --help`` is fast.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Annotated, Any
@@ -28,14 +29,9 @@ from typing import Annotated, Any
 import typer
 
 from apfnav import __version__
-from apfnav.errors import ApfnavError, ScenarioError
+from apfnav._cli_common import EXIT_USAGE, PREFIX, check_out_dir, check_out_file, run_command
 
 __all__ = ["app", "main"]
-
-EXIT_OK = 0
-EXIT_INTERNAL = 1
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
 
 JSON_KEYS = ("scenario", "controller", "seed", "success", "collided", "time_s",
              "path_length_m", "energy_index", "min_clearance_m", "escapes")
@@ -78,12 +74,17 @@ def _controllers() -> dict[str, str]:
     return CONTROLLERS
 
 
-def _check_controller(name: str, option: str = "--controller") -> str:
+def _check_controller(name: str, option: str = "--controller", dimension: int | None = None
+                      ) -> str:
     known = _controllers()
     if name not in known:
         raise typer.BadParameter(
             f"expected one of {', '.join(known)}, got {name!r}", param_hint=f"'{option}'"
         )
+    if name == "sequential" and dimension is not None and dimension != 3:
+        raise typer.BadParameter(
+            f"'sequential' moves up and down and needs a 3D scenario, got a {dimension}D one",
+            param_hint=f"'{option}'")
     return name
 
 
@@ -212,22 +213,10 @@ def validate_cmd(
             continue
         bad += 1
         for field, message in problems:
-            _note(f"{path}: {field}: {message}" if field else f"{path}: {message}")
+            _note(f"{PREFIX}{path}: {field}: {message}" if field
+                  else f"{PREFIX}{path}: {message}")
     if bad:
         raise typer.Exit(EXIT_USAGE)
-
-
-def _writable_dir(path: Path, option: str = "--out") -> None:
-    """Fail before any simulation runs if ``path`` cannot take output files."""
-    import tempfile
-
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=path, prefix=".apfnav-probe-"):
-            pass
-    except OSError as exc:
-        raise typer.BadParameter(f"{path}: cannot write here ({exc.strerror or exc})",
-                                 param_hint=f"'{option}'") from None
 
 
 @app.command("run")
@@ -238,8 +227,7 @@ def run_cmd(
     seed: Annotated[int, typer.Option(min=0, help="Seed of the sensor's randomness.")] = 0,
     out: Annotated[Path | None, typer.Option(
         help="Write trajectory.csv, trajectory.parquet, metrics.json, path.png (and "
-             "path3d.png for a 3D scenario) here.",
-        file_okay=False)] = None,
+             "path3d.png for a 3D scenario) here.")] = None,
     as_json: Annotated[bool, typer.Option(
         "--json", help="Print the metrics as one JSON object (and nothing else) on stdout.",
     )] = False,
@@ -250,8 +238,9 @@ def run_cmd(
 
     _check_controller(controller)
     sc = _load(scenario)
+    _check_controller(controller, dimension=sc.dimension)
     if out is not None:
-        _writable_dir(out)
+        check_out_dir(out)
     result = simulate(sc, controller, seed)
     if out is not None:
         for f in _write_run(result, out, dpi):
@@ -287,8 +276,7 @@ def compare_cmd(
              "potential,plain in 2D).")] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the sensor's randomness.")] = 0,
     out: Annotated[Path | None, typer.Option(
-        help="Write compare.png (paths), time.png, energy.png and compare.csv here.",
-        file_okay=False)] = None,
+        help="Write compare.png (paths), time.png, energy.png and compare.csv here.")] = None,
     dpi: Annotated[float, typer.Option(min=10, max=600, help="Figure resolution.")] = 150,
 ) -> None:
     """Run several controllers on one scenario and compare them."""
@@ -303,12 +291,12 @@ def compare_cmd(
             raise typer.BadParameter("expected at least one controller name",
                                      param_hint="'--controllers'")
         for n in names:
-            _check_controller(n, "--controllers")
+            _check_controller(n, "--controllers", sc.dimension)
         if len(set(names)) != len(names):
             raise typer.BadParameter(f"controller listed twice in {controllers!r}",
                                      param_hint="'--controllers'")
     if out is not None:
-        _writable_dir(out)
+        check_out_dir(out)
     results = [simulate(sc, n, seed) for n in names]
     _stdout().print(_compare_table(results))
     if out is not None:
@@ -333,7 +321,7 @@ def compare_cmd(
 def field_cmd(
     scenario: Annotated[str, typer.Argument(help="Built-in scenario name or TOML file.")],
     out: Annotated[Path | None, typer.Option(
-        help="Output image (default: <scenario>-field.png).", dir_okay=False)] = None,
+        help="Output image (default: <scenario>-field.png).")] = None,
     z: Annotated[float | None, typer.Option(
         help="Height of the horizontal slice of a 3D scenario, m (default: start z).",
     )] = None,
@@ -345,15 +333,14 @@ def field_cmd(
 
     sc = _load(scenario)
     path = out if out is not None else Path(f"{sc.name}-field.png")
-    _writable_dir(path.parent if str(path.parent) else Path("."))
+    check_out_file(path)
     plot_field(sc, path, z=z, seed=seed, dpi=dpi)
     _note(f"wrote {path}")
 
 
 @app.command("reproduce")
 def reproduce_cmd(
-    out: Annotated[Path, typer.Option(help="Output directory.", file_okay=False)] = Path(
-        "apfnav-results"),
+    out: Annotated[Path, typer.Option(help="Output directory.")] = Path("apfnav-results"),
     seed: Annotated[int, typer.Option(min=0, help="Seed of the simulations.")] = 0,
     dpi: Annotated[float, typer.Option(min=10, max=600, help="Figure resolution.")] = 150,
 ) -> None:
@@ -363,7 +350,7 @@ def reproduce_cmd(
 
     from apfnav.reproduce import reproduce
 
-    _writable_dir(out)
+    check_out_dir(out)
     with Progress(TextColumn("{task.description:<40}"), BarColumn(),
                   TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
                   console=_stderr()) as prog:
@@ -387,29 +374,6 @@ def reproduce_cmd(
 # --------------------------------------------------------------------------- entry point
 
 
-def _click_exception_types() -> tuple[type, type]:
-    """(ClickException, UsageError) of the click that typer uses (bundled or not)."""
-    mro = typer.BadParameter.__mro__
-    click_exc = next(c for c in mro if c.__name__ == "ClickException")
-    usage = next(c for c in mro if c.__name__ == "UsageError")
-    return click_exc, usage
-
-
-def _error_lines(exc: BaseException) -> list[str]:
-    if isinstance(exc, ScenarioError) and getattr(exc, "problems", None):
-        src = getattr(exc, "source", None)
-        lines = []
-        for field, message in exc.problems:
-            parts = [str(p) for p in (src, field, message) if p]
-            lines.append(": ".join(parts))
-        return lines
-    if isinstance(exc, OSError) and exc.strerror:
-        name = exc.filename if exc.filename is not None else ""
-        return [f"{name}: {exc.strerror}" if name else exc.strerror]
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    return [text]
-
-
 def _register_extensions() -> None:
     """Add the experiment commands (``batch``, ``report``, ``barn``) kept in their packages."""
     from apfnav.batch.cli import register as register_batch
@@ -427,36 +391,7 @@ _register_extensions()
 
 def main(argv: list[str] | None = None) -> int:
     """Run the ``apfnav`` command with ``argv`` (default: ``sys.argv[1:]``); the exit code."""
-    click_exc, usage_exc = _click_exception_types()
-    command = typer.main.get_command(app)
-    try:
-        rv = command.main(args=argv, prog_name="apfnav", standalone_mode=False)
-    except click_exc as exc:
-        if type(exc).__name__ == "NoArgsIsHelpError":
-            print(exc.format_message())
-            return EXIT_OK
-        ctx = getattr(exc, "ctx", None)
-        where = ctx.command_path if ctx is not None else "apfnav"
-        hint = f" (see '{where} --help')" if isinstance(exc, usage_exc) else ""
-        _note(f"{where}: error: {' '.join(exc.format_message().split())}{hint}")
-        code = getattr(exc, "exit_code", EXIT_USAGE)
-        return code if isinstance(code, int) and code else EXIT_USAGE
-    except (typer.Abort, KeyboardInterrupt):
-        _note("apfnav: interrupted")
-        return EXIT_INTERRUPTED
-    except (ApfnavError, ValueError, OSError) as exc:
-        for line in _error_lines(exc):
-            _note(f"apfnav: error: {line}")
-        return EXIT_USAGE
-    except Exception as exc:  # a bug: one line, the traceback on request
-        if os.environ.get("APFNAV_DEBUG"):
-            raise
-        _note(f"apfnav: internal error: {type(exc).__name__}: {' '.join(str(exc).split())} "
-              f"(set APFNAV_DEBUG=1 for the traceback, and please report it)")
-        return EXIT_INTERNAL
-    if rv == EXIT_INTERRUPTED:
-        _note("apfnav: interrupted")
-    return rv if isinstance(rv, int) else EXIT_OK
+    return run_command(typer.main.get_command(app), argv, "apfnav")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -81,16 +81,20 @@ def test_errors_are_one_line_exit_2(app, tmp_path, args, words, monkeypatch):
     assert words in _one_error_line(res)
 
 
-def test_malformed_suite_is_one_line_naming_the_fields(app, tmp_path):
+def test_malformed_suite_is_one_line_per_problem_naming_file_and_field(app, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(
         'name = "b"\nseedz = 1\n[[scenarios]]\ngenerator = "nope"\n'
         '[[controllers]]\nname = "plain"\n'
     )
-    line = _one_error_line(
-        CliRunner().invoke(app, ["batch", str(bad), "--db", str(tmp_path / "r.sqlite")])
-    )
-    assert str(bad) in line and "seedz" in line and "scenarios[0].generator" in line
+    res = CliRunner().invoke(app, ["batch", str(bad), "--db", str(tmp_path / "r.sqlite")])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 2, res.stderr
+    assert all(ln.startswith(f"error: {bad}: ") for ln in lines)
+    assert any("seedz" in ln for ln in lines)
+    assert any(f"{bad}: scenarios[0].generator: " in ln for ln in lines)
+    assert not (tmp_path / "r.sqlite").exists()
 
 
 def test_module_entry_point(tmp_path):

@@ -2,9 +2,11 @@
 
 ``register(app)`` adds both to a :class:`typer.Typer` app (the main ``apfnav`` command);
 ``python -m apfnav.batch.cli batch ...`` runs them stand-alone. A user error (bad suite,
-bad file, bad option) prints one line ``error: ...`` on stderr and exits with status 2,
-without a traceback; Ctrl-C exits with status 130 after closing the results file (the
-runs already stored stay, and the same command resumes).
+bad file, bad option) prints ``error: <file or option>: <what was expected>`` on stderr
+(one line per problem: a suite file with several problems gives a line for each, every
+one naming the file and the field) and exits with status 2, without a traceback; Ctrl-C
+exits with status 130 after closing the results file (the runs already stored stay, and
+the same command resumes).
 """
 
 from __future__ import annotations
@@ -15,22 +17,22 @@ from typing import Annotated
 
 import typer
 
+from apfnav._cli_common import (
+    EXIT_INTERRUPTED,
+    EXIT_USAGE,
+    check_out_dir,
+    error_lines,
+    run_command,
+)
 from apfnav.errors import ApfnavError
 
 __all__ = ["batch", "main", "register", "report"]
 
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
-
 
 def _fail(exc: BaseException) -> typer.Exit:
-    problems = getattr(exc, "problems", None)
-    source = getattr(exc, "source", None)
-    if problems and len(problems) > 1 and source:
-        text = f"{source}: " + "; ".join(f"{f}: {m}" if f else m for f, m in problems)
-    else:
-        text = " ".join(str(exc).split("\n"))
-    typer.echo(f"error: {text}", err=True)
+    """Print ``exc`` (``error: ...``, one line per problem); the exit to raise."""
+    for line in error_lines(exc):
+        typer.echo(f"error: {line}", err=True)
     return typer.Exit(EXIT_USAGE)
 
 
@@ -104,8 +106,9 @@ def report(
     from apfnav.batch.report import write_report
 
     try:
+        check_out_dir(out)
         rep = write_report(db, out, reference=reference)
-    except ApfnavError as exc:
+    except (ApfnavError, OSError) as exc:
         raise _fail(exc) from None
     typer.echo(rep.table, nl=False)
     if rep.errors:
@@ -120,24 +123,11 @@ def register(app: typer.Typer) -> None:
 
 
 def run_standalone(register_fn, help_text: str, argv: list[str] | None = None) -> int:
-    """Run the commands ``register_fn`` adds as a stand-alone program; the exit status."""
+    """Run the commands ``register_fn`` adds as a stand-alone program; the exit status
+    (errors printed as by the ``apfnav`` command, see :mod:`apfnav._cli_common`)."""
     app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, help=help_text)
     register_fn(app)
-    command = typer.main.get_command(app)
-    try:
-        result = command.main(args=argv, prog_name="apfnav", standalone_mode=False)
-    except Exception as exc:  # click / typer signalling exceptions, by duck type
-        kind = type(exc).__name__
-        code = getattr(exc, "exit_code", None)
-        if kind == "Exit":
-            return int(code or 0)
-        if kind == "Abort":
-            return EXIT_INTERRUPTED
-        if code is not None and callable(getattr(exc, "format_message", None)):
-            print(f"error: {' '.join(exc.format_message().split())}", file=sys.stderr)
-            return EXIT_USAGE if code == EXIT_USAGE else int(code)
-        raise
-    return int(result) if isinstance(result, int) else 0
+    return run_command(typer.main.get_command(app), argv, "apfnav")
 
 
 def main(argv: list[str] | None = None) -> int:

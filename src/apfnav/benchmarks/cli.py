@@ -12,8 +12,9 @@
   results) and the failure gallery (a PNG per failed run).
 
 A user error (bad world list, unknown controller, a file that is not a results store)
-prints one line ``error: ...`` on stderr and exits with status 2; Ctrl-C exits with 130
-after closing the results file (the same command resumes).
+prints one line ``error: <file or option>: <what was expected>`` on stderr and exits
+with status 2; Ctrl-C exits with 130 after closing the results file (the same command
+resumes).
 """
 
 from __future__ import annotations
@@ -25,19 +26,13 @@ from typing import Annotated
 
 import typer
 
+from apfnav._cli_common import EXIT_INTERRUPTED, check_out_dir
+from apfnav.batch.cli import _fail
 from apfnav.errors import ApfnavError, ConfigError
 
 __all__ = ["barn", "barn_report", "main", "parse_seeds", "register"]
 
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
-
 _DEFAULT_CONTROLLERS = "potential,potential-clutter,plain"
-
-
-def _fail(exc: BaseException) -> typer.Exit:
-    typer.echo(f"error: {' '.join(str(exc).split())}", err=True)
-    return typer.Exit(EXIT_USAGE)
 
 
 def parse_seeds(text: str) -> tuple[int, ...]:
@@ -155,9 +150,10 @@ def barn_report(
     if workers is not None and workers < 0:
         raise _fail(ConfigError(f"--workers: expected an integer >= 0, got {workers}"))
     try:
+        check_out_dir(out)
         rep = write_barn_report(db, out, gallery=gallery, labels=labels, limit=limit,
                                 workers=workers)
-    except ApfnavError as exc:
+    except (ApfnavError, OSError) as exc:
         raise _fail(exc) from None
     typer.echo(rep.markdown, nl=False)
     typer.echo(f"wrote {len(rep.files)} files to {out}", err=True)
