@@ -340,6 +340,41 @@ def test_field_3d_slice_default_name(files, tmp_path, capsys, monkeypatch):
     assert (tmp_path / "cli-3d-field.png").stat().st_size > 0
 
 
+@pytest.mark.parametrize("z, words", [
+    ("nan", "expected a finite height in m, got nan"),
+    ("inf", "expected a finite height in m, got inf"),
+    ("-1e9", "expected a height in [-55, -7] m for 'cli-3d'"),
+    ("10", "got z = 10 m"),
+])
+def test_field_z_must_be_finite_and_within_the_scenario(files, z, words, tmp_path, capsys,
+                                                        monkeypatch):
+    import apfnav.sim.simulate
+
+    def no_simulation(*a, **k):  # the check comes before any simulation
+        raise AssertionError("simulated")
+
+    monkeypatch.setattr(apfnav.sim.simulate, "simulate", no_simulation)
+    out = tmp_path / "f.png"
+    assert main(["field", str(files["3d"]), f"--z={z}", "--out", str(out)]) == 2
+    line = one_line_error(capsys)
+    assert line.startswith("error: --z: ") and words in line
+    assert not out.exists()
+
+
+def test_field_z_is_not_for_a_2d_scenario(files, tmp_path, capsys):
+    out = tmp_path / "f.png"
+    assert main(["field", str(files["2d"]), "--z", "0", "--out", str(out)]) == 2
+    line = one_line_error(capsys)
+    assert line.startswith("error: --z: not applicable to the 2D scenario 'cli-2d'")
+    assert not out.exists()
+
+
+def test_field_z_at_the_edge_of_the_range_is_drawn(files, tmp_path, capsys):
+    out = tmp_path / "f.png"
+    assert main(["field", str(files["3d"]), "--z", "-7", "--out", str(out), "--dpi", "40"]) == 0
+    assert out.read_bytes()[:4] == b"\x89PNG"
+
+
 def test_field_unknown_scenario(capsys):
     assert main(["field", "no-such-scenario"]) == 2
     assert "no-such-scenario" in one_line_error(capsys)
@@ -465,6 +500,11 @@ def test_field_slice_inside_the_obstacles(files, tmp_path, capsys):
     out = tmp_path / "f.png"
     assert main(["field", str(files["3d"]), "--z", "-100", "--out", str(out)]) == 2
     assert "z = -100 m" in one_line_error(capsys)
+    assert not out.exists()
+    # within the range but below the seabed (-45 m at its lowest): solid everywhere
+    assert main(["field", str(files["3d"]), "--z", "-50", "--out", str(out)]) == 2
+    line = one_line_error(capsys)
+    assert line.startswith("error: --z: the slice z = -50 m lies inside the obstacles")
     assert not out.exists()
 
 

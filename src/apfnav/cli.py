@@ -323,18 +323,27 @@ def field_cmd(
     out: Annotated[Path | None, typer.Option(
         help="Output image (default: <scenario>-field.png).")] = None,
     z: Annotated[float | None, typer.Option(
-        help="Height of the horizontal slice of a 3D scenario, m (default: start z).",
+        "--z",
+        help="Height of the horizontal slice of a 3D scenario, m (default: start z); "
+             "finite, within the scenario's heights (start, goal, obstacles) widened by "
+             "the sensor range. Not for a 2D scenario.",
     )] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the path's run.")] = 0,
     dpi: Annotated[float, typer.Option(min=10, max=600, help="Figure resolution.")] = 150,
 ) -> None:
     """Draw the potential field with -grad P arrows and a potential-method path (Fig. 1)."""
-    from apfnav.plots.field import plot_field
+    from apfnav.errors import InputError
+    from apfnav.plots.field import check_slice_z, plot_field
 
     sc = _load(scenario)
+    z = check_slice_z(sc, z, "--z")  # before the simulation
     path = out if out is not None else Path(f"{sc.name}-field.png")
     check_out_file(path)
-    plot_field(sc, path, z=z, seed=seed, dpi=dpi)
+    try:
+        plot_field(sc, path, z=z, seed=seed, dpi=dpi)
+    except InputError as exc:  # the slice is solid: name the option as typed
+        text = str(exc)
+        raise InputError(f"--{text}" if text.startswith("z: ") else text) from None
     _note(f"wrote {path}")
 
 

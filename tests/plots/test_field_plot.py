@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 import apfnav
-from apfnav.plots.field import field_setup, outline_points, plot_field
+from apfnav.errors import InputError
+from apfnav.plots.field import (
+    check_slice_z,
+    field_setup,
+    outline_points,
+    plot_field,
+    slice_range,
+)
 from apfnav.sim.world import Circle, Cylinder, Heightfield, World
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -83,3 +90,26 @@ range = 5.0
 """)
     plot_field(str(path), tmp_path / "e.png", resolution=40, arrows=8, dpi=40)
     assert (tmp_path / "e.png").read_bytes()[:8] == PNG
+
+
+def test_slice_range_spans_start_goal_and_obstacles_plus_the_sensor_range():
+    sc = apfnav.load_scenario("vertical-3d")  # seabed -60 .. ridge crest -35, sonar 30 m
+    assert slice_range(sc) == pytest.approx((-90.0, -5.0))
+
+
+@pytest.mark.parametrize("z, words", [
+    (float("nan"), "finite"), (float("inf"), "finite"), ("deep", "expected a height"),
+    (-91.0, "expected a height in [-90, -5] m"), (0.0, "got z = 0 m"),
+])
+def test_check_slice_z_rejects_bad_heights_before_simulating(z, words):
+    sc = apfnav.load_scenario("vertical-3d")
+    with pytest.raises(InputError, match="^z: ") as err:
+        check_slice_z(sc, z)
+    assert words in str(err.value)
+    assert check_slice_z(sc, "-40") == -40.0 and check_slice_z(sc, None) is None
+
+
+def test_plot_field_refuses_z_for_a_2d_scenario(deadlock, tmp_path):
+    with pytest.raises(InputError, match="not applicable to the 2D scenario"):
+        plot_field(deadlock.scenario, tmp_path / "f.png", result=deadlock, z=0.0)
+    assert not (tmp_path / "f.png").exists()

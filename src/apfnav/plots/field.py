@@ -22,6 +22,7 @@ robot has stored):
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -29,7 +30,7 @@ import numpy as np
 from apfnav.plots import style
 from apfnav.plots.shapes import draw_top, view_limits
 
-__all__ = ["plot_field", "field_setup", "outline_points"]
+__all__ = ["plot_field", "field_setup", "outline_points", "slice_range", "check_slice_z"]
 
 
 def outline_points(world: Any, xlim: tuple[float, float], ylim: tuple[float, float],
@@ -64,6 +65,51 @@ def outline_points(world: Any, xlim: tuple[float, float], ylim: tuple[float, flo
         t = np.linspace(0.0, s[-1], n, endpoint=False) if s[-1] > 0 else np.zeros(1)
         out.append(np.column_stack([np.interp(t, s, line[:, 0]), np.interp(t, s, line[:, 1])]))
     return np.concatenate(out) if out else np.empty((0, 2))
+
+
+def slice_range(scenario: Any) -> tuple[float, float]:
+    """Heights (m) a horizontal slice of the 3D ``scenario`` may be drawn at.
+
+    The scenario's vertical extent (the start, the goal and the obstacles' bounding
+    boxes) widened by the sensor range on either side: farther from everything than the
+    sensor reaches, a slice shows nothing of the scenario.
+    """
+    zs = [float(scenario.start_position[2]), float(scenario.goal_position[2])]
+    if len(scenario.obstacles):
+        lo, hi = scenario.build_world().bounds()
+        zs += [float(v) for v in (lo[2], hi[2]) if math.isfinite(float(v))]
+    reach = float(scenario.sensor.range)
+    return min(zs) - reach, max(zs) + reach
+
+
+def check_slice_z(scenario: Any, z: Any, name: str = "z") -> float | None:
+    """``z`` as a float after checking it suits ``scenario`` (``None`` stays ``None``).
+
+    Raises:
+        InputError: naming ``name``: a ``z`` for a 2D scenario (it is drawn in its own
+            plane), a ``z`` that is not a finite number, or one outside
+            :func:`slice_range`.
+    """
+    from apfnav.errors import InputError
+
+    if z is None:
+        return None
+    if scenario.dimension != 3:
+        raise InputError(f"{name}: not applicable to the 2D scenario {scenario.name!r} (its "
+                         f"field is drawn in its own plane); leave {name} out")
+    try:
+        zf = float(z)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected a height in m, got {z!r}") from None
+    if not math.isfinite(zf):
+        raise InputError(f"{name}: expected a finite height in m, got {z!r}")
+    lo, hi = slice_range(scenario)
+    if not lo <= zf <= hi:
+        raise InputError(
+            f"{name}: expected a height in [{lo:g}, {hi:g}] m for {scenario.name!r} (its "
+            f"start, goal and obstacles, widened by the sensor range "
+            f"{float(scenario.sensor.range):g} m), got z = {zf:g} m")
+    return zf
 
 
 def _lift(xy: np.ndarray, z: float | None) -> np.ndarray:
@@ -131,7 +177,9 @@ def plot_field(scenario: Any, path: Any = None, *, result: Any = None,
         path: save the figure there (written atomically) if given.
         result: the potential-method run to draw on top; default: simulate one (seed
             ``seed``). ``None`` results are simulated, other controllers are drawn too.
-        z: height of the horizontal slice of a 3D scenario, m (default: the start's z).
+        z: height of the horizontal slice of a 3D scenario, m (default: the start's z;
+            checked with :func:`check_slice_z`: finite, within :func:`slice_range`, and
+            only for a 3D scenario).
         resolution: grid cells of the colour map along the longer side.
         arrows: arrows along the longer side.
         title: figure title.
@@ -149,6 +197,7 @@ def plot_field(scenario: Any, path: Any = None, *, result: Any = None,
 
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    z = check_slice_z(scenario, z)
     if result is None:
         from apfnav.sim.simulate import simulate
 
