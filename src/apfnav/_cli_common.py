@@ -35,6 +35,7 @@ __all__ = [
     "check_out_file",
     "click_error_line",
     "error_lines",
+    "finish_out_dir",
     "print_error",
     "run_command",
 ]
@@ -230,3 +231,34 @@ def check_out_file(path: Path, option: str = "--out") -> None:
     if path.is_dir():
         raise _bad_parameter(option, f"{path}: expected a file name, got a directory")
     check_out_dir(path.parent if str(path.parent) else Path("."), option)
+
+
+def finish_out_dir(out: Path, files: Sequence[Any], command: str,
+                   options: dict[str, Any] | None = None, option: str = "--out",
+                   echo: bool = False) -> Path:
+    """After a command wrote ``files`` into ``out``: write the manifest of this run there
+    and say (stderr) which files of the directory this run did not write.
+
+    Nothing is deleted. Files an earlier run's manifest lists that this run did not
+    rewrite get a warning naming them (they may be stale: a figure of a suite no longer
+    in the results, say); other files only a one-line note with their number. With
+    ``echo``, ``wrote <manifest>`` is printed first.
+    """
+    from apfnav.io import leftover_files, read_manifest, to_jsonable, write_manifest
+
+    previous = read_manifest(out)
+    manifest = write_manifest(out, files, command=command, options=to_jsonable(options or {}))
+    if echo:
+        print(f"wrote {manifest}", file=sys.stderr)
+    stale, others = leftover_files(out, files, previous)
+    listed = f"{manifest} lists the files of this run"
+    more = f"; {len(others)} other file(s) there untouched" if others else ""
+    if stale:
+        shown = ", ".join(stale[:5]) + (f" and {len(stale) - 5} more" if len(stale) > 5 else "")
+        print(f"warning: {option}: {out}: {len(stale)} file(s) of an earlier run were not "
+              f"rewritten by this one and are left as they were (possibly stale): {shown}"
+              f"{more}; {listed}", file=sys.stderr)
+    elif others:
+        print(f"note: {option}: {out}: {len(others)} file(s) there were not written by this "
+              f"run and are left as they were; {listed}", file=sys.stderr)
+    return manifest

@@ -29,7 +29,14 @@ from typing import Annotated, Any
 import typer
 
 from apfnav import __version__
-from apfnav._cli_common import EXIT_USAGE, PREFIX, check_out_dir, check_out_file, run_command
+from apfnav._cli_common import (
+    EXIT_USAGE,
+    PREFIX,
+    check_out_dir,
+    check_out_file,
+    finish_out_dir,
+    run_command,
+)
 
 __all__ = ["app", "main"]
 
@@ -243,8 +250,12 @@ def run_cmd(
         check_out_dir(out)
     result = simulate(sc, controller, seed)
     if out is not None:
-        for f in _write_run(result, out, dpi):
+        files = _write_run(result, out, dpi)
+        for f in files:
             _note(f"wrote {f}")
+        finish_out_dir(out, files, "apfnav run", {
+            "scenario": scenario, "controller": controller, "seed": seed, "dpi": dpi},
+            echo=True)
     if as_json:
         sys.stdout.write(json.dumps(_metrics_object(result)) + "\n")
     else:
@@ -315,6 +326,9 @@ def compare_cmd(
                  write_rows_csv(out / "compare.csv", rows, ROW_KEYS)]
         for f in files:
             _note(f"wrote {f}")
+        finish_out_dir(out, files, "apfnav compare", {
+            "scenario": scenario, "controllers": names, "seed": seed, "dpi": dpi},
+            echo=True)
 
 
 @app.command("field")
@@ -369,6 +383,7 @@ def reproduce_cmd(
             prog.update(task, completed=done, total=total, description=label)
 
         report = reproduce(out, progress, seed=seed, dpi=dpi)
+    manifest = finish_out_dir(out, report.files, "apfnav reproduce", {"seed": seed, "dpi": dpi})
     t = Table(title="The paper's claims", show_header=True)
     t.add_column("claim")
     t.add_column("verdict")
@@ -377,7 +392,7 @@ def reproduce_cmd(
                   "[green]reproduced[/]" if c.reproduced else "[red]NOT reproduced[/]")
     _stdout().print(t)
     _note(f"wrote {len(report.files)} files to {report.out_dir} in {report.wall_s:.1f} s "
-          f"(see {report.out_dir / 'results.md'})")
+          f"(see {report.out_dir / 'results.md'}; listed in {manifest.name})")
 
 
 # --------------------------------------------------------------------------- entry point

@@ -10,6 +10,12 @@ The temporary file lives in the destination's directory (``.<name>.<random>.part
 that :func:`os.replace` is a rename on one file system, which POSIX and Windows make
 atomic. Writers for text, JSON, CSV and Parquet (``pyarrow``, the ``cli`` extra) and for
 matplotlib figures are built on :func:`atomic_path`.
+
+An output directory is never cleaned: a command replaces the files it writes and leaves
+every other file alone. It then writes :data:`MANIFEST` (``apfnav-manifest.json``)
+listing the files of that run, so what is current in a reused directory is never a
+guess; :func:`leftover_files` finds the files of an earlier run that this one did not
+rewrite (a figure of a suite or a failed world no longer in the results, say).
 """
 
 from __future__ import annotations
@@ -34,7 +40,14 @@ __all__ = [
     "write_parquet",
     "save_figure",
     "to_jsonable",
+    "MANIFEST",
+    "read_manifest",
+    "write_manifest",
+    "leftover_files",
 ]
+
+MANIFEST = "apfnav-manifest.json"
+"""Name of the file, in an output directory, that lists what the last run wrote there."""
 
 
 def _umask() -> int:
@@ -159,3 +172,72 @@ def save_figure(fig: Any, path: str | os.PathLike[str], *, dpi: float | None = N
     with atomic_path(path) as tmp:
         fig.savefig(tmp, **kwargs)
     return path
+
+
+def _relative(path: str | os.PathLike[str], root: Path) -> str:
+    p = Path(path)
+    try:
+        return p.resolve().relative_to(root.resolve()).as_posix()
+    except ValueError:  # not under root: keep it as given
+        return p.as_posix()
+
+
+def read_manifest(out_dir: str | os.PathLike[str]) -> list[str]:
+    """The files (relative to ``out_dir``) its :data:`MANIFEST` lists; ``[]`` if there is
+    none or it cannot be read (a damaged manifest is not an error: it is replaced)."""
+    path = Path(out_dir) / MANIFEST
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        files = data["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return []
+    return [str(f) for f in files if isinstance(f, str)] if isinstance(files, list) else []
+
+
+def write_manifest(
+    out_dir: str | os.PathLike[str], files: Sequence[str | os.PathLike[str]], *,
+    command: str, options: Mapping[str, Any] | None = None,
+) -> Path:
+    """Write :data:`MANIFEST` in ``out_dir`` (atomically): the apfnav version, the command
+    and its options, the time (UTC) and the ``files`` this run wrote (relative names)."""
+    import datetime
+
+    from apfnav import __version__
+
+    root = Path(out_dir)
+    names = list(dict.fromkeys(_relative(f, root) for f in files))
+    data = {
+        "apfnav_version": __version__,
+        "command": command,
+        "options": dict(options or {}),
+        "finished_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "files": names,
+        "note": "the files this run wrote; other files in this directory were left as they "
+                "were (apfnav never deletes files in an output directory)",
+    }
+    return write_json(root / MANIFEST, data)
+
+
+def leftover_files(
+    out_dir: str | os.PathLike[str], files: Sequence[str | os.PathLike[str]],
+    previous: Sequence[str] = (),
+) -> tuple[list[str], list[str]]:
+    """Files in ``out_dir`` that this run (``files``) did not write: ``(stale, others)``.
+
+    ``stale``: listed by the ``previous`` manifest and still there (an earlier run's
+    output this run did not replace); ``others``: the remaining visible files in the
+    directories this run wrote into (not the manifest, not hidden files). Relative names,
+    sorted.
+    """
+    root = Path(out_dir)
+    written = {_relative(f, root) for f in files} | {MANIFEST}
+    stale = sorted({f for f in previous if f not in written and (root / f).is_file()})
+    dirs = {root} | {(root / name).parent for name in written}
+    others = set()
+    for d in dirs:
+        with contextlib.suppress(OSError):
+            for p in d.iterdir():
+                name = _relative(p, root)
+                if p.is_file() and not p.name.startswith(".") and name not in written:
+                    others.add(name)
+    return stale, sorted(others - set(stale))

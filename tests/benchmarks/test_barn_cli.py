@@ -91,6 +91,16 @@ def test_barn_report_and_gallery(app, db, tmp_path):
     if pngs:
         assert pngs[0].startswith("barn-00") and "## Failure gallery" in text
         assert (out / "gallery" / pngs[0]).stat().st_size > 10_000
+    import json
+
+    listed = json.loads((out / "apfnav-manifest.json").read_text())["files"]
+    assert listed[0] == "barn.md" and sorted(listed[1:]) == [f"gallery/{p}" for p in pngs]
+    if pngs:  # without the gallery the earlier figures stay, named as not rewritten
+        res = CliRunner().invoke(app, ["barn-report", str(path), "--out", str(out),
+                                       "--no-gallery"])
+        assert res.exit_code == 0, res.output
+        assert f"gallery/{pngs[0]}" in res.stderr and "warning: --out: " in res.stderr
+        assert (out / "gallery" / pngs[0]).exists()
 
 
 @pytest.mark.parametrize("args, needle", [

@@ -22,6 +22,7 @@ from apfnav._cli_common import (
     EXIT_USAGE,
     check_out_dir,
     error_lines,
+    finish_out_dir,
     run_command,
 )
 from apfnav.errors import ApfnavError
@@ -113,7 +114,9 @@ def report(
     typer.echo(rep.table, nl=False)
     if rep.errors:
         typer.echo(f"{rep.errors} run(s) raised an error; see {out / 'report.md'}", err=True)
-    typer.echo(f"wrote {len(rep.files)} files to {out}", err=True)
+    manifest = finish_out_dir(out, rep.files, "apfnav report",
+                              {"db": db, "reference": reference})
+    typer.echo(f"wrote {len(rep.files)} files to {out} (listed in {manifest.name})", err=True)
 
 
 def register(app: typer.Typer) -> None:

@@ -26,7 +26,7 @@ from typing import Annotated
 
 import typer
 
-from apfnav._cli_common import EXIT_INTERRUPTED, check_out_dir
+from apfnav._cli_common import EXIT_INTERRUPTED, check_out_dir, finish_out_dir
 from apfnav.batch.cli import _fail
 from apfnav.errors import ApfnavError, ConfigError
 
@@ -156,7 +156,9 @@ def barn_report(
     except (ApfnavError, OSError) as exc:
         raise _fail(exc) from None
     typer.echo(rep.markdown, nl=False)
-    typer.echo(f"wrote {len(rep.files)} files to {out}", err=True)
+    manifest = finish_out_dir(out, rep.files, "apfnav barn-report", {
+        "db": db, "gallery": gallery, "controllers": labels, "limit": limit})
+    typer.echo(f"wrote {len(rep.files)} files to {out} (listed in {manifest.name})", err=True)
 
 
 def register(app: typer.Typer) -> None:
