@@ -110,6 +110,17 @@ def test_unwritable_out_names_the_option(a_file, tmp_path, capsys):
     assert line.startswith(f"error: --out: {a_file / 'sub'}: cannot write here")
 
 
+def test_a_suite_with_several_problems_gives_a_line_for_each(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "bad name"\nseeds = 0\n[[scenarios]]\nbuiltin = "vertical-3dd"\n'
+                   '[[controllers]]\nname = "potentail"\n')
+    assert main(["batch", str(bad), "--db", str(tmp_path / "r.sqlite")]) == 2
+    lines = error_lines(capsys)
+    assert all(ln.startswith(f"error: {bad}: ") for ln in lines)
+    fields = {ln.split(": ")[2] for ln in lines}
+    assert {"name", "seeds", "scenarios[0].builtin", "controllers[0].name"} <= fields
+
+
 def test_validate_and_run_print_the_same_lines(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text('name = "x"\ndimension = 4\n')

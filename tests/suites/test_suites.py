@@ -309,3 +309,64 @@ def test_all_problems_reported_together(tmp_path):
     )
     assert set(_fields(err)) == {"seedz", "scenarios[0].generator", "controllers[0].name"}
     assert str(err).count("bad.toml") == 4  # a header line and one line per problem
+
+
+def test_every_stage_reported_in_one_error_at_load(tmp_path):
+    """The suite's own keys, malformed entries, built-in names and scenario files: one
+    error from load_suite (before runs()), one line per problem, each naming the file."""
+    (tmp_path / "w.toml").write_text('name = "w"\ndimension = 4\n')
+    path = tmp_path / "bad.toml"
+    path.write_text(
+        'name = "bad name"\ndescription = "two\\nlines"\nseeds = [0, -1]\n'
+        '[[scenarios]]\nbuiltin = "vertical-3dd"\n'
+        '[[scenarios]]\nfile = "nope.toml"\n'
+        '[[scenarios]]\nfile = "w.toml"\n'
+        '[[scenarios]]\ngenerator = "random_circles"\ncount = 0\n'
+        '[[controllers]]\nname = "potentail"\n'
+        '[[controllers]]\nname = "plain"\n'
+        '[[controllers]]\nname = "plain"\n'
+    )
+    with pytest.raises(SuiteError) as info:
+        load_suite(path)
+    err = info.value
+    assert set(_fields(err)) == {
+        "name", "description", "seeds[1]", "scenarios[0].builtin", "scenarios[1].file",
+        "scenarios[2].file", "scenarios[3].count", "controllers[0].name",
+        "controllers[2].label", "controllers[2]",
+    }, err.problems
+    assert len(_fields(err)) == len(set(_fields(err)))  # each problem once
+    lines = str(err).splitlines()
+    assert lines[0] == f"{path}: {len(err.problems)} problems in the suite:"
+    assert all(ln.strip().startswith(f"{path}: ") for ln in lines[1:])
+    assert "did you mean 'vertical-3d'" in str(err) and "dimension" in str(err)
+
+
+def test_suite_keys_are_checked_even_when_an_entry_is_malformed(tmp_path):
+    err = _error('name = "a b"\nseeds = 0\n' + SCEN + '[[controllers]]\nname = "nope"\n',
+                 tmp_path)
+    assert set(_fields(err)) == {"name", "seeds", "controllers[0].name"}
+
+
+def test_sequential_without_a_3d_scenario_is_found_at_load(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(HEAD + SCEN + '[[controllers]]\nname = "sequential"\n'
+                    '[[controllers]]\nname = "plain"\noverrides = {w_o = -1}\n')
+    with pytest.raises(SuiteError) as info:
+        load_suite(path)
+    assert set(_fields(info.value)) == {"controllers[0].name", "controllers[1].overrides.w_o"}
+    assert "needs a 3D scenario" in str(info.value)
+
+
+def test_expansion_reports_every_bad_entry(tmp_path):
+    """A Suite built from a spec directly (no load-time checks): runs() still names
+    every entry that does not give a scenario, not only the first."""
+    from apfnav.suites.schema import Suite, SuiteSpec
+
+    spec = SuiteSpec.model_validate({
+        "name": "x", "scenarios": [{"builtin": "nope-1"}, {"builtin": "deadlock-2d"},
+                                   {"file": str(tmp_path / "missing.toml")}],
+        "controllers": [{"name": "plain"}],
+    })
+    with pytest.raises(SuiteError) as info:
+        Suite(spec, "x.toml").runs()
+    assert _fields(info.value) == ["scenarios[0].builtin", "scenarios[2].file"]

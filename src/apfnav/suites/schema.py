@@ -5,7 +5,10 @@ A suite is TOML: a ``name``, the ``seeds`` every scenario is run with, a list of
 ``[[controllers]]`` (a controller name and a table of config overrides). It is validated
 with pydantic on load (unknown keys rejected); every problem is reported as one line
 ``file: field: what was expected`` in a :class:`~apfnav.errors.SuiteError` whose
-``problems`` attribute lists the ``(field, message)`` pairs.
+``problems`` attribute lists the ``(field, message)`` pairs. All the problems of a file
+come in one error, not one stage at a time: the suite's own keys are checked even when
+an entry is malformed, and loading also checks what pydantic cannot see (built-in
+scenario names, scenario files, a ``sequential`` controller with no 3D scenario).
 
 :meth:`Suite.runs` expands a suite to its deterministic list of :class:`RunSpec`
 (scenario, controller, overrides, seed): scenarios in file order (a generator block's
@@ -33,7 +36,14 @@ from typing import Any
 from apfnav.errors import ConfigError, MissingExtraError, ScenarioError, SuiteError
 
 try:
-    from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+    from pydantic import (
+        BaseModel,
+        ConfigDict,
+        Field,
+        ValidationError,
+        field_validator,
+        model_validator,
+    )
     from pydantic_core import PydanticCustomError
 except ImportError as _exc:  # pragma: no cover - depends on the environment
     raise MissingExtraError(
@@ -289,39 +299,62 @@ class SuiteSpec(_Model):
     scenarios: list[ScenarioEntry] = Field(min_length=1, description="[[scenarios]] tables")
     controllers: list[ControllerEntry] = Field(min_length=1, description="[[controllers]] tables")
 
+    # field validators, not the model validator: they run even when another key (an
+    # entry, say) is malformed, so every problem of the file is reported at once
+    @field_validator("name")
+    @classmethod
+    def _name(cls, v: str) -> str:
+        if not _NAME.match(v):
+            _raise([("", f"expected letters, digits, '_', '-' or '.', got {v!r}")])
+        return v
+
+    @field_validator("description")
+    @classmethod
+    def _description(cls, v: str) -> str:
+        if "\n" in v:
+            _raise([("", "must be a single line")])
+        return v
+
+    @field_validator("seeds")
+    @classmethod
+    def _seeds(cls, v: Any) -> Any:
+        _raise(_seeds_problems(v, ""))
+        return v
+
     @model_validator(mode="after")
     def _check(self) -> SuiteSpec:
-        problems: list[Problem] = []
-        if not _NAME.match(self.name):
-            problems.append(
-                ("name", f"expected letters, digits, '_', '-' or '.', got {self.name!r}")
-            )
-        if "\n" in self.description:
-            problems.append(("description", "must be a single line"))
-        problems += _seeds_problems(self.seeds, "seeds")
-        labels: dict[str, int] = {}
-        configs: dict[str, int] = {}
-        for i, c in enumerate(self.controllers):
-            if c.display in labels:
-                problems.append(
-                    (
-                        f"controllers[{i}].label",
-                        f"label {c.display!r} is already used by controllers[{labels[c.display]}]"
-                        "; give each configuration its own label",
-                    )
-                )
-            labels.setdefault(c.display, i)
-            h = config_hash(c.name, c.overrides)
-            if h in configs:
-                problems.append(
-                    (
-                        f"controllers[{i}]",
-                        f"same controller and overrides as controllers[{configs[h]}]",
-                    )
-                )
-            configs.setdefault(h, i)
-        _raise(problems)
+        _raise(_duplicate_problems(
+            [(i, c.name, c.label, c.overrides) for i, c in enumerate(self.controllers)]))
         return self
+
+
+def _duplicate_problems(controllers: Sequence[tuple[int, str, Any, Any]]) -> list[Problem]:
+    """Controllers sharing a label, or the same controller and overrides, given as
+    ``(index, name, label, overrides)``."""
+    problems: list[Problem] = []
+    labels: dict[str, int] = {}
+    configs: dict[str, int] = {}
+    for i, name, label, overrides in controllers:
+        display = label or name
+        if display in labels:
+            problems.append(
+                (
+                    f"controllers[{i}].label",
+                    f"label {display!r} is already used by controllers[{labels[display]}]"
+                    "; give each configuration its own label",
+                )
+            )
+        labels.setdefault(display, i)
+        try:
+            h = config_hash(name, overrides)
+        except (TypeError, ValueError):  # not a table of plain values: reported elsewhere
+            continue
+        if h in configs:
+            problems.append(
+                (f"controllers[{i}]", f"same controller and overrides as controllers[{configs[h]}]")
+            )
+        configs.setdefault(h, i)
+    return problems
 
 
 # --------------------------------------------------------------------------------------
@@ -375,6 +408,8 @@ def _join(path: str, part: str | int) -> str:
         return f"{path}[{part}]"
     if not part:
         return path
+    if part.startswith("["):  # an index below ``path``
+        return f"{path}{part}"
     return f"{path}.{part}" if path else part
 
 
@@ -426,6 +461,89 @@ def _problems(exc: ValidationError) -> list[Problem]:
         else:
             out.append((path, str(err.get("msg", kind))))
     return out
+
+
+def _raw_duplicate_problems(data: Any) -> list[Problem]:
+    """:func:`_duplicate_problems` of the raw ``[[controllers]]`` tables (when pydantic
+    failed elsewhere, the model validator that checks them did not run)."""
+    controllers = data.get("controllers") if isinstance(data, dict) else None
+    if not isinstance(controllers, list):
+        return []
+    quads = []
+    for i, c in enumerate(controllers):
+        if not isinstance(c, dict) or not isinstance(c.get("name"), str):
+            continue
+        label, overrides = c.get("label"), c.get("overrides", {})
+        if (label is None or isinstance(label, str)) and isinstance(overrides, dict):
+            quads.append((i, c["name"], label, overrides))
+    return _duplicate_problems(quads)
+
+
+class _EntryError(Exception):
+    """A scenario entry that does not give a scenario (the message says why)."""
+
+
+def _load_entry(key: str, value: str, base_dir: Path | None) -> Any:
+    """The scenario of a ``builtin`` or ``file`` entry.
+
+    Raises:
+        _EntryError: an unknown built-in name or a file that does not load.
+    """
+    from apfnav.scenarios import builtin_scenarios, load_scenario
+
+    try:
+        if key == "builtin":
+            if value not in builtin_scenarios():
+                raise _EntryError(_unknown(value, list(builtin_scenarios()),
+                                             "built-in scenario"))
+            return load_scenario(value)
+        path = Path(value)
+        if not path.is_absolute() and base_dir is not None:
+            path = base_dir / path
+        return load_scenario(path)
+    except ScenarioError as exc:
+        raise _EntryError(" | ".join(str(exc).splitlines())) from None
+
+
+def _cannot_run(name: str) -> str:
+    return f"{name!r} cannot run any scenario of this suite (it needs a 3D scenario)"
+
+
+def _source_problems(data: Any, base_dir: Path | None) -> list[Problem]:
+    """What pydantic cannot see, on the raw tables (so it is reported alongside pydantic's
+    problems): unknown built-in scenarios, scenario files that do not load, and a
+    ``sequential`` controller in a suite with no 3D scenario."""
+    from apfnav.scenarios.generators import GENERATORS
+
+    entries = data.get("scenarios") if isinstance(data, dict) else None
+    if not isinstance(entries, list):
+        return []
+    problems: list[Problem] = []
+    dims: set[int] = set()
+    known = True  # every entry's dimension is known
+    for i, entry in enumerate(entries):
+        given = [k for k in _SOURCE_KEYS if isinstance(entry, dict) and entry.get(k) is not None]
+        if len(given) != 1 or not isinstance(entry[given[0]], str):
+            known = False  # pydantic reports it
+            continue
+        key, value = given[0], entry[given[0]]
+        if key == "generator":
+            if value in GENERATORS:
+                dims.add(GENERATORS[value].dimension)
+            else:
+                known = False
+            continue
+        try:
+            dims.add(_load_entry(key, value, base_dir).dimension)
+        except _EntryError as exc:
+            problems.append((f"scenarios[{i}].{key}", str(exc)))
+            known = False
+    controllers = data.get("controllers")
+    if known and dims and 3 not in dims and isinstance(controllers, list):
+        for j, c in enumerate(controllers):
+            if isinstance(c, dict) and c.get("name") == "sequential":
+                problems.append((f"controllers[{j}].name", _cannot_run("sequential")))
+    return problems
 
 
 def suite_error(source: str, problems: Sequence[Problem]) -> SuiteError:
@@ -515,46 +633,31 @@ class Suite:
 
     @functools.cache  # noqa: B019 - one cache per (immutable) suite object is intended
     def _scenarios(self) -> list[tuple[int, Any, tuple[int, ...]]]:
-        from apfnav.scenarios import load_scenario
         from apfnav.scenarios.generators import GENERATORS
 
         out = []
+        problems: list[Problem] = []
         default_seeds = _seed_list(self.spec.seeds)
         for i, entry in enumerate(self.spec.scenarios):
             seeds = default_seeds if entry.seeds is None else _seed_list(entry.seeds)
             where = f"scenarios[{i}]"
             try:
                 if entry.builtin is not None:
-                    from apfnav.scenarios import builtin_scenarios
-
-                    if entry.builtin not in builtin_scenarios():
-                        valid = list(builtin_scenarios())
-                        raise suite_error(
-                            self.source,
-                            [
-                                (
-                                    f"{where}.builtin",
-                                    _unknown(entry.builtin, valid, "built-in scenario"),
-                                )
-                            ],
-                        )
-                    out.append((i, load_scenario(entry.builtin), seeds))
+                    out.append((i, _load_entry("builtin", entry.builtin, self.base_dir), seeds))
                 elif entry.file is not None:
-                    path = Path(entry.file)
-                    if not path.is_absolute() and self.base_dir is not None:
-                        path = self.base_dir / path
-                    out.append((i, load_scenario(path), seeds))
+                    out.append((i, _load_entry("file", entry.file, self.base_dir), seeds))
                 else:
                     gen = GENERATORS[entry.generator]
                     base = (entry.seed or 0) * GENERATOR_SEED_STRIDE
                     for k in range(entry.count or 1):
                         out.append((i, gen(base + k, **entry.params), seeds))
-            except ScenarioError as exc:
+            except _EntryError as exc:  # every entry is tried: all problems at once
                 key = "builtin" if entry.builtin is not None else "file"
-                text = " | ".join(str(exc).splitlines())
-                raise suite_error(self.source, [(f"{where}.{key}", text)]) from None
+                problems.append((f"{where}.{key}", str(exc)))
             except ConfigError as exc:
-                raise suite_error(self.source, [(f"{where}.generator", str(exc))]) from None
+                problems.append((f"{where}.generator", str(exc)))
+        if problems:
+            raise suite_error(self.source, problems)
         return out
 
     def planned_runs(self) -> int:
@@ -630,10 +733,7 @@ class Suite:
                         )
                     )
         problems = [
-            (
-                f"controllers[{j}].name",
-                f"{c.name!r} cannot run any scenario of this suite (it needs a 3D scenario)",
-            )
+            (f"controllers[{j}].name", _cannot_run(c.name))
             for j, ((c, _, _), n) in enumerate(zip(controllers, used, strict=True))
             if n == 0
         ]
@@ -654,11 +754,16 @@ def parse_suite(text: str, source: str = "<string>", base_dir: str | os.PathLike
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise suite_error(source, [("", f"invalid TOML syntax: {exc}")]) from None
+    base = Path(base_dir) if base_dir is not None else None
+    problems: list[Problem] = []
     try:
         spec = SuiteSpec.model_validate(data)
     except ValidationError as exc:
-        raise suite_error(source, _problems(exc)) from None
-    return Suite(spec, source, Path(base_dir) if base_dir is not None else None)
+        problems += _problems(exc) + _raw_duplicate_problems(data)
+    problems += _source_problems(data, base)
+    if problems:  # all of them, each once, in one error
+        raise suite_error(source, list(dict.fromkeys(problems)))
+    return Suite(spec, source, base)
 
 
 def _builtin_dir():
