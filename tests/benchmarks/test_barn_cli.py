@@ -133,6 +133,16 @@ def test_barn_report_errors(app, tmp_path):
         CliRunner().invoke(app, ["barn-report", str(empty), "--limit", "-2"]))
 
 
+def test_barn_report_unknown_gallery_label_is_an_error(app, db, tmp_path):
+    path, _ = db
+    out = tmp_path / "o"
+    line = _one_error_line(CliRunner().invoke(app, ["barn-report", str(path), "--out", str(out),
+                                                    "--controllers", "potentail"]))
+    assert line.startswith("error: --controllers: ") and "'potentail'" in line
+    assert "have: potential, potential-clutter" in line
+    assert not (out / "barn.md").exists()
+
+
 def test_parse_seeds():
     assert parse_seeds("0") == (0,)
     assert parse_seeds("0-2,7") == (0, 1, 2, 7)

@@ -273,7 +273,7 @@ def write_barn_report(
 
     Raises:
         StoreError: ``db`` is missing or not a results file. BarnReportError: no BARN
-        runs in it.
+        runs in it, or ``labels`` names a label none of them has.
     """
     from apfnav.batch.report import _write_text
     from apfnav.batch.store import ResultStore
@@ -281,6 +281,13 @@ def write_barn_report(
     with ResultStore(db, create=False) as store:
         rows = store.rows()
     md = barn_markdown(rows)
+    if labels is not None:
+        have = sorted({str(r["label"]) for r in barn_rows(rows)})
+        unknown = [lab for lab in labels if lab not in have]
+        if unknown or not labels:
+            got = ", ".join(map(repr, unknown)) if unknown else "none"
+            raise BarnReportError(f"--controllers: expected labels of BARN runs in {db} "
+                                  f"(have: {', '.join(have) or 'none'}), got {got}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = []
