@@ -72,7 +72,7 @@ def test_both_weights_count_what_the_escape_runs_into():
     class State:
         velocity = np.array([-1.0, 0.0])  # moving away from the destination
 
-    w_motion = ctrl._motion_weights(on_the_way, dist, State())
+    w_motion = ctrl._motion_weights(on_the_way, dist**2, State())
     from apfnav.weights import obstacle_weights
 
     p = ctrl._p

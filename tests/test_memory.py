@@ -6,6 +6,9 @@ import pytest
 from apfnav.errors import ConfigError
 from apfnav.memory import ObstacleMemory
 
+# every test runs with the numpy code and with the compiled kernels (tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("kernel_backend")
+
 X0 = np.zeros(2)
 GOAL = np.array([100.0, 0.0])
 
@@ -100,3 +103,48 @@ def test_bad_parameters_name_themselves(kwargs, name):
     args.update(kwargs)
     with pytest.raises(ConfigError, match=name):
         ObstacleMemory(**args)
+
+
+def test_forget_with_precomputed_geometry_matches_and_returns_the_kept_mask():
+    pts = np.array([[-10.0, 0.0], [-2.0, 0.0], [10.0, 0.0], [-10.0, 3.0], [-6.0, -1.0]])
+    a = ObstacleMemory(2, 10, merge_distance=0.1, forget_distance=5.0)
+    b = ObstacleMemory(2, 10, merge_distance=0.1, forget_distance=5.0)
+    x = np.array([0.5, 0.2])
+    for m in (a, b):
+        m.add(pts, 0.0, x, GOAL)
+        m.pin_near(np.array([-10.0, 3.0]), 0.1)
+    kept_a = a.forget(x, GOAL)
+    off = b.offsets_from(x)
+    g = (GOAL - x) / np.linalg.norm(GOAL - x)
+    kept_b = b.forget(x, GOAL, dist2=(off * off).sum(1), along=off @ g)
+    np.testing.assert_array_equal(kept_a, [False, True, True, True, False])
+    np.testing.assert_array_equal(kept_b, kept_a)
+    np.testing.assert_array_equal(a.points, b.points)
+
+
+def test_detections_merging_into_one_entry_average_together():
+    m = ObstacleMemory(2, 10, merge_distance=1.0, forget_distance=50.0)
+    m.add(np.array([[5.0, 0.0]]), 0.0, X0, GOAL)
+    m.add(np.array([[5.4, 0.0], [5.0, 0.4]]), 1.0, X0, GOAL)  # both merge into entry 0
+    np.testing.assert_allclose(m.points, [[(5.0 + 5.4 + 5.0) / 3, 0.4 / 3]])
+    np.testing.assert_array_equal(m.last_seen, [1.0])
+
+
+@pytest.mark.parametrize("k", [20, 300])
+def test_thinning_keeps_the_first_point_of_each_cube(k):
+    rng = np.random.default_rng(k)
+    pts = rng.uniform(-3, 3, (k, 2))
+    m = ObstacleMemory(2, 1000, merge_distance=1.0, forget_distance=50.0)
+    seen, expected = set(), []
+    for i, cell in enumerate(np.floor(pts).tolist()):
+        if tuple(cell) not in seen:
+            seen.add(tuple(cell))
+            expected.append(i)
+    np.testing.assert_array_equal(m._first_per_cell(pts), expected)
+
+
+def test_full_memory_drops_the_farther_of_two_entries_behind():
+    m = ObstacleMemory(2, 3, merge_distance=0.1, forget_distance=1e9)
+    m.add(np.array([[-20.0, 0.0], [-5.0, 0.0], [10.0, 0.0]]), 0.0, X0, GOAL)  # older far one first
+    m.add(np.array([[12.0, 1.0]]), 1.0, X0, GOAL)
+    assert {tuple(p) for p in m.points} == {(-5.0, 0.0), (10.0, 0.0), (12.0, 1.0)}
