@@ -277,3 +277,50 @@ def test_route_checker_3d_wall_hole_and_over_the_top():
     # a sphere on the line: around it
     ball = Sphere(np.array([30.0, 0.0, -40.0]), 8.0)
     assert has_route(World([seabed, ball], 3), start, goal, 0.5, lo=lo, hi=hi, cell=2.0)
+
+
+@pytest.mark.parametrize("name", ["sphere_forest", "pillar_field", "seabed_ridges"])
+def test_fls_sensor_option_same_world_wider_sonar(name):
+    from apfnav.scenarios.generators import FLS_AZIMUTHS_DEG, FLS_ELEVATIONS_DEG
+
+    paper = generate(name, 5)
+    fls = generate(name, 5, sensor="fls")
+    assert paper.sensor == load_scenario("vertical-3d").sensor  # the default is the paper's
+    assert fls.to_toml_dict()["obstacles"] == paper.to_toml_dict()["obstacles"]
+    assert fls.scenario_hash() != paper.scenario_hash()
+    beams = fls.sensor.beams
+    assert len(beams) == len(FLS_AZIMUTHS_DEG) * len(FLS_ELEVATIONS_DEG) + 2
+    azimuths = [b.azimuth_deg for b in beams if b.elevation_deg == 0.0]
+    assert min(azimuths) == -60.0 and max(azimuths) == 60.0
+    # the paper's oblique (seabed-watching) beams are kept, the range is the paper's
+    oblique = [b for b in paper.sensor.beams if b.elevation_deg != 0.0]
+    assert all(b in beams for b in oblique)
+    assert fls.sensor.range == paper.sensor.range
+    assert parse_scenario(fls.to_toml(), "rt").scenario_hash() == fls.scenario_hash()
+
+
+def test_fls_sensor_sees_a_pillar_beside_the_track_that_the_paper_sonar_misses():
+    """A pillar 20 m ahead and 40 deg to the side: outside the paper's three beams,
+    inside the forward-looking sonar's fan."""
+    from apfnav.sim.simulate import make_sensor, make_vehicle
+
+    base = generate("pillar_field", 0, density=0.0)
+    data = base.to_toml_dict()
+    data["obstacles"].append({"type": "cylinder", "center": [15.3, 12.9], "radius": 2.0,
+                              "z_min": -61.0, "z_max": -10.0})
+    hits = {}
+    for sensor in ("beams", "fls"):
+        d = dict(data)
+        if sensor == "fls":
+            d["sensor"] = generate("pillar_field", 0, density=0.0, sensor="fls").to_toml_dict()[
+                "sensor"]
+        s = Scenario.from_dict(d, sensor)
+        vehicle = make_vehicle(s)
+        det = make_sensor(s).sense(s.build_world(), vehicle.state, np.random.default_rng(0))
+        hits[sensor] = len(det)
+    assert hits["beams"] == 0 and hits["fls"] > 0
+
+
+def test_sensor_option_is_checked():
+    with pytest.raises(ConfigError, match="sensor"):
+        generate("sphere_forest", 0, sensor="lidar")

@@ -14,7 +14,9 @@ again from ``numpy.random.default_rng([seed, attempt])`` (attempt = 1, 2, ...) u
 Vehicle, sensor, ``dt``, ``controller_rate`` and the ``[controller]`` / ``[sequential]``
 tables are copied from the built-in scenario of the same kind (``vertical-3d`` for the 3D
 AUV worlds, ``deadlock-2d`` for the 2D point-robot worlds), so suites use the vehicle and
-sensor of the paper's scenarios. The run's ``duration`` is
+sensor of the paper's scenarios; the 3D parameter ``sensor = "fls"`` replaces the paper's
+forward beam by a forward-looking multibeam sonar (:data:`FLS_AZIMUTHS_DEG` x
+:data:`FLS_ELEVATIONS_DEG`), keeping its oblique beams and range. The run's ``duration`` is
 ``min(max_duration, time_factor * distance / speed)``.
 
 Frame: the start is at the origin (3D: at ``z = -depth``, the cruise depth), heading
@@ -56,6 +58,8 @@ import numpy as np
 from apfnav.errors import ConfigError
 
 __all__ = [
+    "FLS_AZIMUTHS_DEG",
+    "FLS_ELEVATIONS_DEG",
     "GENERATORS",
     "MAX_ATTEMPTS",
     "SURFACE_CLEARANCE",
@@ -289,6 +293,13 @@ _COMMON_3D: dict[str, Param] = {
     "time_factor": Param(3.0, "duration = time_factor * distance / speed (capped)", lo=1.0),
     "max_duration": _positive(400.0, "cap of the run duration, s"),
     "noise_std": _nonneg(0.0, "sensor range noise standard deviation, m"),
+    "sensor": Param(
+        "beams",
+        'sonar: "beams", the paper\'s three beams (from vertical-3d); "fls", a '
+        "forward-looking multibeam sonar (FLS_BEAMS) plus the paper's two oblique beams",
+        kind=str,
+        choices=("beams", "fls"),
+    ),
 }
 
 _COMMON_2D: dict[str, Param] = {
@@ -481,6 +492,8 @@ def _assemble(
     given = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in p.items())
     duration = min(p["max_duration"], p["time_factor"] * p["distance"] / speed)
     sensor = dict(base["sensor"])
+    if p.get("sensor") == "fls":
+        sensor["beams"] = _fls_beams(sensor["beams"])
     if p["noise_std"] > 0:
         sensor["noise_std"] = p["noise_std"]
     data: dict[str, Any] = {
@@ -500,6 +513,26 @@ def _assemble(
         if section in base:
             data[section] = base[section]
     return data
+
+
+FLS_AZIMUTHS_DEG = tuple(float(a) for a in range(-60, 61, 5))
+"""Azimuths of the forward-looking sonar's beams, deg: a 120 deg horizontal fan every 5 deg."""
+FLS_ELEVATIONS_DEG = (-8.0, 0.0, 8.0)
+"""Elevations of the forward-looking sonar's rows of beams, deg (a 16 deg vertical span)."""
+
+
+def _fls_beams(paper: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """A forward-looking multibeam sonar: the fan of ``FLS_AZIMUTHS_DEG`` x
+    ``FLS_ELEVATIONS_DEG`` (75 beams; a REMUS-class vehicle's FLS spans about 90-130 deg
+    horizontally and 15-20 deg vertically), plus the paper's oblique beams (those of
+    ``paper`` not looking straight ahead), so the seabed is watched as before."""
+    fan = [
+        {"azimuth_deg": a, "elevation_deg": e}
+        for e in FLS_ELEVATIONS_DEG
+        for a in FLS_AZIMUTHS_DEG
+    ]
+    oblique = [dict(b) for b in paper if float(b.get("elevation_deg", 0.0)) != 0.0]
+    return oblique + fan
 
 
 # --------------------------------------------------------------------------------------
