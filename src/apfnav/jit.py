@@ -27,6 +27,7 @@ explicitly), so no control step pays for it. numba is never imported otherwise.
 from __future__ import annotations
 
 import os
+import warnings
 from typing import Any
 
 import numpy as np
@@ -49,6 +50,10 @@ def enabled() -> bool:
             try:
                 import numba  # noqa: F401
             except ImportError:
+                on = False
+            except Exception as exc:  # a broken install (e.g. numba too old for numpy)
+                warnings.warn(f"apfnav.jit: numba does not import ({exc}); using numpy",
+                              RuntimeWarning, stacklevel=2)
                 on = False
         _state["on"] = on
     return _state["on"]
