@@ -324,3 +324,19 @@ def test_fls_sensor_sees_a_pillar_beside_the_track_that_the_paper_sonar_misses()
 def test_sensor_option_is_checked():
     with pytest.raises(ConfigError, match="sensor"):
         generate("sphere_forest", 0, sensor="lidar")
+
+
+@pytest.mark.parametrize("name", ["sphere_forest", "pillar_field"])
+def test_free_radius_keeps_water_around_start_and_goal(name):
+    plain = generate(name, 3)
+    assert plain.to_toml_dict() == generate(name, 3, free_radius=0.0).to_toml_dict()
+
+    def nearest_in_plan(scenario):
+        ends = np.array([scenario.start.position[:2], scenario.goal.position[:2]])
+        gaps = [np.linalg.norm(ends - np.asarray(o.center)[:2], axis=1).min() - o.radius
+                for o in scenario.obstacles if hasattr(o, "radius")]
+        return min(gaps)
+
+    free = generate(name, 3, free_radius=21.0, density=0.004)
+    assert nearest_in_plan(free) >= 21.0
+    assert nearest_in_plan(generate(name, 3, density=0.004)) < 21.0  # not so by default

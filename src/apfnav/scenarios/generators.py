@@ -560,11 +560,20 @@ def _seabed(p: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+_FREE_RADIUS_HELP = (
+    "no obstacle within this horizontal distance of the start or the goal, m (room to "
+    "manoeuvre: a vehicle that starts at cruise speed, or must turn into the goal, needs "
+    "about one turning radius)"
+)
+
+
 def _keepout(p: Mapping[str, Any], dimension: int) -> tuple[np.ndarray, float]:
-    """(start and goal (2, D), extra clearance) for rejection sampling of obstacles."""
+    """(start and goal (2, D), extra clearance) for rejection sampling of obstacles: the
+    vehicle radius plus ``margin``, or ``free_radius`` where a generator has it and it is
+    larger (measured horizontally by the builders that place obstacles in plan)."""
     start, goal = _endpoints(dimension, p)
     radius = float(_base_cached(dimension)["vehicle"].get("radius", 0.5))
-    return np.array([start, goal]), radius + p["margin"]
+    return np.array([start, goal]), max(radius + p["margin"], p.get("free_radius", 0.0))
 
 
 def _box3(p: Mapping[str, Any], width: float) -> tuple[np.ndarray, np.ndarray]:
@@ -659,7 +668,10 @@ def _sphere_forest(rng: np.random.Generator, p: dict[str, Any]) -> _Plan:
         )
         return c, r, {"type": "sphere", "center": _r(c), "radius": _r(r)}
 
-    obstacles = [_seabed(p)] + _place(rng, n, draw, keep, clear, 3)
+    # in plan when a free radius is asked for (a sphere above or below the start is as much
+    # in the way of a turn as one beside it)
+    dims = 2 if p["free_radius"] > 0 else 3
+    obstacles = [_seabed(p)] + _place(rng, n, draw, keep, clear, dims)
     return _Plan(obstacles, *_box3(p, W))
 
 
@@ -944,6 +956,7 @@ _G: list[Generator] = [
             radius_max=_positive(6.0, "largest sphere radius, m"),
             width=_positive(40.0, "half-width of the forest across the track, m"),
             depth_spread=_nonneg(10.0, "sphere centres within this of the cruise depth, m"),
+            free_radius=_nonneg(0.0, _FREE_RADIUS_HELP),
         ),
         _sphere_forest,
         _ranges(("radius_min", "radius_max")),
@@ -960,6 +973,7 @@ _G: list[Generator] = [
             width=_positive(40.0, "half-width of the field across the track, m"),
             top_min=Param(5.0, "lowest pillar top, m above the cruise depth"),
             top_max=Param(45.0, "highest pillar top, m above the cruise depth"),
+            free_radius=_nonneg(0.0, _FREE_RADIUS_HELP),
         ),
         _pillar_field,
         _ranges(("radius_min", "radius_max"), ("top_min", "top_max")),
