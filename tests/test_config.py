@@ -13,7 +13,8 @@ from apfnav.errors import ConfigError
     [("w_o", -1.0), ("w_d", 0.0), ("capacity", 0), ("capacity", 2.5), ("sensor_range", math.nan),
      ("merge_distance", -0.1), ("behind_factor", 1.5), ("escape_goal_factor", 1.0),
      ("deadlock_window", math.inf), ("alternation_steps", -1), ("adapt_goal_weight", 1),
-     ("w_o", "big"), ("min_distance", 0.0)],
+     ("w_o", "big"), ("min_distance", 0.0), ("confirm_hits", 0), ("confirm_hits", 17),
+     ("confirm_hits", 2.0)],
 )
 def test_bad_value_raises_naming_parameter(name, value):
     with pytest.raises(ConfigError, match=name) as err:
@@ -70,3 +71,11 @@ def test_sequential_with_overrides_suggests_too():
     with pytest.raises(ConfigError, match=r"turn_angl: unknown sequential parameter "
                                           r"\(did you mean 'turn_angle'\?\)"):
         SequentialConfig().with_overrides(turn_angl=1)
+
+
+def test_confirm_hits_cap_is_the_memory_merge_cap():
+    from apfnav.config import _INTEGER_HIGH
+    from apfnav.memory import MAX_MERGE_COUNT
+
+    assert _INTEGER_HIGH["confirm_hits"] == MAX_MERGE_COUNT
+    assert ControllerConfig(confirm_hits=MAX_MERGE_COUNT).confirm_hits == MAX_MERGE_COUNT

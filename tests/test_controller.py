@@ -218,3 +218,22 @@ def test_time_must_be_finite_and_not_go_backwards(cls):
             ctrl.step([0.0, 0.0], None, bad)
     ctrl.reset()
     ctrl.step([0.0, 0.0], None, 0.0)  # a new approach may start again at 0
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_coordinate_counts_once_confirmed(dim):
+    goal = np.zeros(dim)
+    goal[0] = 100.0
+    echo = np.zeros((1, dim))
+    echo[0, :2] = (6.0, 1.0)  # ahead, to the left: pushes right (-y)
+    cfg = ControllerConfig(sensor_range=20.0, confirm_hits=3)
+    ctrl = AvoidanceController(cfg, goal)
+    x = np.zeros(dim)
+    first = ctrl.step(x, echo, 0.0)
+    assert first.memory_size == 1
+    assert first.direction[1] == 0.0  # stored, but not in the field yet: straight on
+    assert ctrl.step(x, np.empty((0, dim)), 0.1).direction[1] == 0.0  # a single echo
+    assert ctrl.step(x, echo, 0.2).direction[1] == 0.0  # seen twice
+    assert ctrl.step(x, echo, 0.3).direction[1] < -0.01  # three times: it pushes
+    plain = AvoidanceController(ControllerConfig(sensor_range=20.0), goal)
+    assert plain.step(x, echo, 0.0).direction[1] < -0.01  # the paper: at once

@@ -71,7 +71,8 @@ def _commands(on, dim, cfg, seed):
 @pytest.mark.parametrize("cfg", [
     ControllerConfig(sensor_range=15.0),
     ControllerConfig(sensor_range=15.0, braking_factor=0.6, w_o=0.3, deadlock_window=4.0),
-], ids=["default", "auv-like"])
+    ControllerConfig(sensor_range=15.0, confirm_hits=3),
+], ids=["default", "auv-like", "confirm"])
 def test_controller_commands_match_numpy(dim, cfg):
     a, b = _commands(False, dim, cfg, 4), _commands(True, dim, cfg, 4)
     assert [c.mode for c in a] == [c.mode for c in b]

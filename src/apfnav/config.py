@@ -80,6 +80,12 @@ class ControllerConfig:
         escape_bias: weight of the symmetry-breaking side vector during an escape (>= 0).
         escape_growth: growth factor of ``escape_distance`` per repeated escape (>= 1).
         pin_radius: stored coordinates within this distance are pinned on escape, m.
+        confirm_hits: a stored coordinate takes part in the field (and blocks the free
+            way of the clutter extensions) once it has absorbed this many detections,
+            integer in [1, 16]. 1 (the paper): every return counts at once. 2 or 3: a
+            false echo (a fish, bubbles), seen once and never again at that place, adds
+            nothing, at the price of reacting one or two sensor scans later to a real
+            obstacle. :class:`~apfnav.PlainPotential` ignores it.
         virtual_obstacle_gain: weight multiplier of the virtual obstacle stored at the
             deadlock position (>= 0; 0 stores none).
         escape_scale: what the escape's side vector is weighed against (see
@@ -147,6 +153,7 @@ class ControllerConfig:
     escape_growth: float = 1.5
     pin_radius: float | None = None
     virtual_obstacle_gain: float = 2.0
+    confirm_hits: int = 1
     escape_scale: str = "unit"
     escape_weights: str = "goal"
     repulsion_law: str = "inverse"
@@ -179,8 +186,10 @@ class ControllerConfig:
                 if isinstance(value, bool) or not isinstance(value, int):
                     raise ConfigError(f"{f.name}: expected an integer, got {value!r}")
                 low = _INTEGER_LOW[f.name]
-                if value < low:
-                    raise ConfigError(f"{f.name}: expected an integer >= {low}, got {value!r}")
+                high = _INTEGER_HIGH.get(f.name)
+                if value < low or (high is not None and value > high):
+                    want = f">= {low}" if high is None else f"in [{low}, {high}]"
+                    raise ConfigError(f"{f.name}: expected an integer {want}, got {value!r}")
                 continue
             if value is None and f.name in DERIVED_FROM_SENSOR_RANGE:
                 continue
@@ -225,7 +234,11 @@ CHOICES: dict[str, tuple[str, ...]] = {
 """The string parameters and their allowed values (the first is the default)."""
 
 # integer parameters: smallest value
-_INTEGER_LOW = {"capacity": 1, "alternation_steps": 0, "lookahead_directions": 4}
+_INTEGER_LOW = {"capacity": 1, "alternation_steps": 0, "lookahead_directions": 4,
+                "confirm_hits": 1}
+# integer parameters with a largest value (confirm_hits: the cap of an entry's merge
+# count, apfnav.memory.MAX_MERGE_COUNT, which a test keeps equal)
+_INTEGER_HIGH = {"confirm_hits": 16}
 
 # name: (low, low inclusive, high, high inclusive); default is (0, exclusive, inf, exclusive)
 _RANGES: dict[str, tuple[float, bool, float, bool]] = {

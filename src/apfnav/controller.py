@@ -320,7 +320,8 @@ class AvoidanceController(_Base):
         )
         if self._jit:
             jit.warm_up()
-            consts = {**self._weights.constants, "forget2": p.forget_distance**2}
+            consts = {**self._weights.constants, "forget2": p.forget_distance**2,
+                      "confirm": float(p.confirm_hits)}
             self._field_params = np.array([consts[name] for name in jit.FIELD_PARAMS])
             self._drop = np.zeros(p.capacity, dtype=np.bool_)
         self._look = p.descent == "lookahead"
@@ -398,6 +399,8 @@ class AvoidanceController(_Base):
             w *= mem.gains
             if escaping and p.escape_weights == "both":
                 w = np.maximum(w, self._motion_weights(off, d2, state) * mem.gains)
+            if p.confirm_hits > 1:
+                w *= mem.counts >= p.confirm_hits
             if p.repulsion_law == "clearance":
                 dist = np.sqrt(d2)
                 push = clearance_repulsion(off, dist, w, p.body_radius, self._reach,
@@ -413,8 +416,10 @@ class AvoidanceController(_Base):
         look = self._look and n > 0
         solid = None  # offsets of the sensed (not virtual) coordinates: what blocks the way
         if n and (look or p.speed_clearance > 0.0):
-            virtual = mem.virtual
-            solid = off[~virtual] if virtual.any() else off
+            blocks = ~mem.virtual  # sensed (not virtual) and confirmed coordinates
+            if p.confirm_hits > 1:
+                blocks &= mem.counts >= p.confirm_hits
+            solid = off if blocks.all() else off[blocks]
         free = corridor_gap(solid, self._cands, self._radius) if look else None
 
         if escaping:

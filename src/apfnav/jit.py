@@ -9,7 +9,8 @@ installed, two loops replace them:
 - :func:`insert_full`: the capacity rule of ``add`` when the list is full (rank, then
   distance, stable);
 - :func:`field_pass`: the controller's per-step pass over the stored coordinates: the
-  forget rule of :meth:`~apfnav.memory.ObstacleMemory.forget`, the weights of
+  forget rule of :meth:`~apfnav.memory.ObstacleMemory.forget`, the confirmation rule
+  (``ControllerConfig.confirm_hits``), the weights of
   :mod:`apfnav.weights` and the repulsion of :func:`apfnav.field.repulsion`, in one loop.
 
 They compute the same formulas in the same order as the numpy code; results agree with
@@ -36,7 +37,7 @@ __all__ = ["enabled", "set_enabled", "warm_up", "merge", "insert_full", "field_p
            "FIELD_PARAMS"]
 
 FIELD_PARAMS = ("r2_min", "prio_slope", "prio_offset", "reach_slope", "path_scale",
-                "approach_distance", "approach_gain", "approach_cap", "forget2")
+                "approach_distance", "approach_gain", "approach_cap", "forget2", "confirm")
 """Order of the entries of :func:`field_pass`'s ``params`` array."""
 
 _state: dict[str, Any] = {}
@@ -213,7 +214,7 @@ def _field_pass_py(rec, n, x, g, h, params, keep_pinned, can_forget, push,
     D = x.shape[0]
     r2_min, prio_slope, prio_offset, reach_slope = params[0], params[1], params[2], params[3]
     path_scale, approach_distance, approach_gain = params[4], params[5], params[6]
-    approach_cap, forget2 = params[7], params[8]
+    approach_cap, forget2, confirm = params[7], params[8], params[9]
     for d in range(D):
         push[d] = 0.0
     dropped = 0
@@ -232,6 +233,8 @@ def _field_pass_py(rec, n, x, g, h, params, keep_pinned, can_forget, push,
             dropped += 1
             continue
         drop[i] = False
+        if rec[i, D] < confirm:  # not confirmed yet (ControllerConfig.confirm_hits)
+            continue
         r2 = max(d2, r2_min)
         r = np.sqrt(r2)
         inv_r = 1.0 / r

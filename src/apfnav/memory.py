@@ -130,6 +130,12 @@ class ObstacleMemory:
         return self._rec[: self._n, self._V] > 0.5
 
     @property
+    def counts(self) -> np.ndarray:
+        """(M,) detections each entry has absorbed (capped at :data:`MAX_MERGE_COUNT`;
+        virtual entries hold the cap), read-only view."""
+        return self._column(self._C)
+
+    @property
     def gains(self) -> np.ndarray:
         """(M,) weight multiplier of each entry: 1 for detections, more for virtual ones."""
         return self._column(self._G)

@@ -105,3 +105,16 @@ def test_builtin_name_accepted_and_trajectory_table_written(tmp_path):
     header = path.read_text().splitlines()[0].split(",")
     assert header[:3] == ["t", "x", "y"] and "mode" in header and "w_d" in header
     assert len(path.read_text().splitlines()) == len(r.trajectory) + 1
+
+
+@pytest.mark.parametrize("name", ["vertical-3d", "horizontal-3d"])
+def test_confirmation_filter_rides_out_false_echoes(name):
+    from apfnav.scenarios import load_scenario
+
+    base = load_scenario(name)
+    noisy = base.model_copy(update={"sensor": base.sensor.model_copy(update={"false_rate": 0.01})})
+    raw = apfnav.simulate(noisy, "potential", 1, record_hits=False)
+    filtered = apfnav.simulate(noisy, "potential", 1, overrides={"confirm_hits": 3},
+                               record_hits=False)
+    assert not raw.metrics["success"]  # every phantom point is stored and pushes
+    assert filtered.metrics["success"] and not filtered.metrics["collided"]
