@@ -10,11 +10,13 @@ mode as a moving vehicle would:
 
 - ``steady``: the detections re-observe stored coordinates (with 5 cm noise) and merge,
   as when a sonar keeps seeing the same obstacle: the usual case on a vehicle;
-- ``insert``: every detection is new and the memory is full, so each step thins, ranks
-  and evicts: the worst case;
+- ``insert``: fresh random detections with the memory full, so each step thins, ranks
+  and evicts: the worst case (in 3D none merges; in 2D at 512 stored points about a
+  quarter land within ``merge_distance`` of a stored one and merge instead);
 - ``escape``: ``steady`` with the default detector: the still vehicle is (rightly) found
-  in a deadlock and the controller spends the run in Figure 3's escape, every coordinate
-  near it pinned.
+  in a deadlock (by the 10 s progress window at 8 and 512 points, by the sign-alternation
+  check within a few steps at 64) and most steps run in Figure 3's escape, the stored
+  coordinates pinned.
 
 Merge, forget, weights, gradient and the deadlock monitor run in all three. The last
 column is the share of steps in ``track`` mode. Each row is measured with the numpy code

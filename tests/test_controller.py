@@ -237,3 +237,19 @@ def test_a_coordinate_counts_once_confirmed(dim):
     assert ctrl.step(x, echo, 0.3).direction[1] < -0.01  # three times: it pushes
     plain = AvoidanceController(ControllerConfig(sensor_range=20.0), goal)
     assert plain.step(x, echo, 0.0).direction[1] < -0.01  # the paper: at once
+
+
+def test_an_unconfirmed_echo_does_not_start_an_escape():
+    goal = np.array([100.0, 0.0])
+    cfg = ControllerConfig(sensor_range=20.0, confirm_hits=3)
+    ctrl = AvoidanceController(cfg, goal)
+    x = np.zeros(2)
+    ctrl.step(x, np.array([[6.0, 1.0]]), 0.0)  # one echo, never seen again
+    for k in range(1, 200):  # held still: the progress window would call it a deadlock
+        cmd = ctrl.step(x, np.empty((0, 2)), 0.1 * k)
+    assert cmd.escapes == 0 and cmd.mode == "track"
+    np.testing.assert_array_equal(cmd.direction, [1.0, 0.0])
+    seen = AvoidanceController(cfg, goal)
+    for k in range(200):  # the same point seen every step: confirmed, a real obstacle
+        cmd = seen.step(x, np.array([[6.0, 1.0]]), 0.1 * k)
+    assert cmd.escapes >= 1

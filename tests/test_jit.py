@@ -99,3 +99,40 @@ def test_environment_switch_turns_the_kernels_off():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True).stdout
     assert out.strip() == "True"
+
+
+def test_memory_and_controller_fix_their_backend_when_constructed():
+    jit.set_enabled(False)
+    ctrl = AvoidanceController(ControllerConfig(speed_clearance=1.0), np.array([10.0, 0.0]))
+    assert not ctrl.memory._jit
+    jit.set_enabled(True)
+    assert not ctrl.memory._jit  # unchanged by the switch
+    look = AvoidanceController(ControllerConfig(speed_clearance=1.0), np.array([10.0, 0.0]))
+    assert look.memory._jit and not look._jit  # memory kernels, numpy field pass
+    assert ObstacleMemory(2, 4, 0.5, 10.0, use_jit=False)._jit is False
+
+
+def test_a_swapped_larger_memory_is_handled():
+    goal = np.array([100.0, 0.0])
+    pts = np.column_stack([np.linspace(5, 15, 40), np.linspace(-8, 8, 40)])
+    cmds = []
+    for on in (False, True):
+        jit.set_enabled(on)
+        ctrl = AvoidanceController(ControllerConfig(sensor_range=20.0, capacity=4), goal)
+        ctrl.memory = ObstacleMemory(2, 64, 0.5, 30.0)
+        cmds.append(ctrl.step(np.zeros(2), pts, 0.0))
+    assert cmds[1].memory_size == cmds[0].memory_size > 4  # more than the old buffer
+    np.testing.assert_allclose(cmds[1].direction, cmds[0].direction, atol=1e-12)
+
+
+def test_float32_inputs_give_the_float64_result():
+    from types import SimpleNamespace
+
+    goal = np.array([100.0, 0.0, 0.0])
+    det = np.array([[8.0, 1.0, 0.0]])
+    out = []
+    for dtype in (np.float64, np.float32):
+        ctrl = AvoidanceController(ControllerConfig(sensor_range=20.0), goal)
+        state = SimpleNamespace(velocity=np.array([1.0, 0.2, 0.0], dtype=dtype))
+        out.append(ctrl.step(np.zeros(3, dtype=dtype), det.astype(dtype), 0.0, state).direction)
+    np.testing.assert_allclose(out[1], out[0], rtol=1e-6)

@@ -85,7 +85,10 @@ class ControllerConfig:
             integer in [1, 16]. 1 (the paper): every return counts at once. 2 or 3: a
             false echo (a fish, bubbles), seen once and never again at that place, adds
             nothing, at the price of reacting one or two sensor scans later to a real
-            obstacle. :class:`~apfnav.PlainPotential` ignores it.
+            obstacle. An unconfirmed entry adds no push, does not block the free way and
+            does not let a deadlock start an escape, but it is stored like any other
+            (it takes a slot under the capacity rule, can be pinned, and a detection
+            merging into it moves it). :class:`~apfnav.PlainPotential` ignores it.
         virtual_obstacle_gain: weight multiplier of the virtual obstacle stored at the
             deadlock position (>= 0; 0 stores none).
         escape_scale: what the escape's side vector is weighed against (see

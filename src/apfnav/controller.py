@@ -295,7 +295,7 @@ class AvoidanceController(_Base):
         p = self._p
         self.memory = ObstacleMemory(
             self.dimension, p.capacity, p.merge_distance, p.forget_distance,
-            relevance=p.memory_relevance,
+            relevance=p.memory_relevance, use_jit=jit.enabled(),
         )
         self.monitor = DeadlockMonitor(
             p.deadlock_window, p.progress_ratio, p.min_progress, p.alternation_steps
@@ -368,6 +368,8 @@ class AvoidanceController(_Base):
         if n and self._jit:
             # forget, weights and repulsion in one compiled pass (apfnav.jit)
             push = np.empty(self.dimension)
+            if self._drop.shape[0] < n:  # a memory swapped for a larger one
+                self._drop = np.zeros(mem.capacity, dtype=np.bool_)
             if jit.field_pass(mem.record_matrix, n, x, g, heading, self._field_params,
                               escaping, r_d > 1e-12, push, self._drop):
                 mem.discard(self._drop[:n])
@@ -430,7 +432,7 @@ class AvoidanceController(_Base):
             if look:
                 v = self._lookahead(x, off, w, w_d, r_d, free)
             goalward = float(v @ g)
-            if self.monitor.update(t, x, r_d, goalward) and n:
+            if self.monitor.update(t, x, r_d, goalward) and self._anything_confirmed(n):
                 v = self._start_escape(x, t, push, g, attract)
                 if look:
                     v = self._nearest_free(v, free)
@@ -546,10 +548,19 @@ class AvoidanceController(_Base):
         else the last commanded direction, else the goal direction."""
         vel = getattr(state, "velocity", None)
         if vel is not None and vel.shape == g.shape:
+            vel = np.asarray(vel, dtype=np.float64)
             n = float(np.sqrt(vel @ vel))
             if n > 1e-6 and np.isfinite(n):
                 return vel / n
         return self._last if self._last is not None else g
+
+    def _anything_confirmed(self, n: int) -> bool:
+        """Whether one of the ``n`` stored coordinates takes part in the field (a deadlock
+        needs an obstacle: an unconfirmed echo does not start an escape)."""
+        if not n:
+            return False
+        ch = self._p.confirm_hits
+        return ch <= 1 or bool(np.count_nonzero(self.memory.counts >= ch))
 
     # -- escape (Figure 3) -------------------------------------------------------------
     def _motion_weights(self, off: np.ndarray, dist2: np.ndarray,

@@ -19,10 +19,12 @@ a closed-loop run with and without the kernels can differ in late digits. Same i
 output, either way.
 
 The kernels are used when numba imports and the environment variable ``APFNAV_JIT`` is not
-``0``; :func:`enabled` tells, :func:`set_enabled` overrides (for controllers constructed
-afterwards). They are compiled by the first controller constructed in a process (about 3 s
-the first time, about 0.5 s once numba has cached them on disk; :func:`warm_up` does it
-explicitly), so no control step pays for it. numba is never imported otherwise.
+``0``; :func:`enabled` tells, :func:`set_enabled` overrides (for controllers and memories
+constructed afterwards: each fixes its choice when constructed). They are compiled by the
+first controller or memory constructed in a process that uses them (about 3 s the first
+time, about 0.5 s once numba has cached them on disk; :func:`warm_up` does it explicitly),
+for the float64 arrays the controller passes, so no control step pays for it. numba is
+never imported otherwise.
 """
 
 from __future__ import annotations
@@ -62,7 +64,8 @@ def enabled() -> bool:
 
 def set_enabled(on: bool | None) -> None:
     """Use the kernels (True; needs numba), the numpy code (False), or decide again from
-    the environment (None). Controllers constructed afterwards follow it."""
+    the environment (None). Controllers and memories constructed afterwards follow it
+    (each keeps the choice made when it was constructed)."""
     if on is None:
         _state.pop("on", None)
         return
@@ -88,6 +91,8 @@ def warm_up() -> bool:
     """Compile the kernels now (a no-op without numba); returns :func:`enabled`."""
     if not enabled():
         return False
+    if _state.get("warm"):
+        return True
     for dim in (2, 3):
         rec = np.zeros((2, dim + 5))
         rec[:, dim] = 1.0
@@ -99,6 +104,7 @@ def warm_up() -> bool:
         fixed.flags.writeable = False  # a controller's destination is read-only
         for dest in (np.ones(dim), fixed):
             insert_full(rec.copy(), 1, rec[:1].copy(), np.zeros(dim), dest, True)
+    _state["warm"] = True
     return True
 
 
@@ -242,7 +248,7 @@ def _field_pass_py(rec, n, x, g, h, params, keep_pinned, can_forget, push,
         w = cos * prio_slope + prio_offset
         w *= max(min(r * reach_slope + 4.0, 1.0), 0.0)
         ahead_on_line = max(along, 0.0)
-        w /= (r2 - ahead_on_line * ahead_on_line) * path_scale + 1.0
+        w /= max(r2 - ahead_on_line * ahead_on_line, 0.0) * path_scale + 1.0
         if approach_gain > 0.0:
             rise = min(max(inv_r * approach_distance - 1.0, 0.0), approach_cap)
             a = max(cos, 0.0)

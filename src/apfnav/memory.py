@@ -59,11 +59,14 @@ class ObstacleMemory:
         forget_distance: entries behind the vehicle and farther than this (m) are
             forgotten (> 0; ``inf`` never forgets).
         relevance: ``"goal"`` or ``"distance"``, the capacity rule (module docstring).
+        use_jit: run the merge and the capacity rule as compiled kernels
+            (:mod:`apfnav.jit`); ``None``: if :func:`apfnav.jit.enabled` says so when the
+            memory is created (the kernels are then compiled here, not in a step).
     """
 
     def __init__(
         self, dimension: int, capacity: int, merge_distance: float, forget_distance: float,
-        relevance: str = "goal",
+        relevance: str = "goal", use_jit: bool | None = None,
     ) -> None:
         if dimension not in (2, 3):
             raise ConfigError(f"dimension: expected 2 or 3, got {dimension!r}")
@@ -86,6 +89,9 @@ class ObstacleMemory:
         self.forget_distance = float(forget_distance)
         self._forget2 = self.forget_distance**2
         self._merge2 = self.merge_distance**2
+        self._jit = jit.enabled() if use_jit is None else bool(use_jit)
+        if self._jit:
+            jit.warm_up()
         self._rec = np.zeros((self.capacity, D + 5))
         self._C, self._T, self._P, self._G, self._V = D, D + 1, D + 2, D + 3, D + 4  # columns
         self._n = 0
@@ -161,9 +167,10 @@ class ObstacleMemory:
         if k == 0:
             return
         n, D = self._n, self.dimension
-        if n and jit.enabled():
-            if not (detections.flags.c_contiguous and detections.flags.writeable):
-                detections = detections.copy()  # the kernel's compiled array type
+        if n and self._jit:
+            if not (detections.dtype == np.float64 and detections.flags.c_contiguous
+                    and detections.flags.writeable):  # the kernel's compiled array type
+                detections = np.array(detections, dtype=np.float64, order="C")
             merged = np.empty(k, dtype=np.bool_)
             hits = jit.merge(self._rec, n, detections, self._merge2, t,
                              float(MAX_MERGE_COUNT), merged)
@@ -212,9 +219,11 @@ class ObstacleMemory:
         new[:, :D] = detections
         new[:, D:] = (1.0, t, 0.0, 1.0, 0.0)
         if n + k > self.capacity:
-            if jit.enabled():
-                self._n = jit.insert_full(self._rec, n, new, position, destination,
-                                          self.relevance == "goal")
+            if self._jit:
+                self._n = jit.insert_full(
+                    self._rec, n, new, np.ascontiguousarray(position, dtype=np.float64),
+                    np.ascontiguousarray(destination, dtype=np.float64),
+                    self.relevance == "goal")
             else:
                 self._insert_full(new, position, destination)
         else:

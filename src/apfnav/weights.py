@@ -174,10 +174,11 @@ class WeightKernel:
         mx(r, zero, out=r)
         w *= r
         # path: lateral distance from the line towards the destination for coordinates
-        # ahead on it, the full distance behind it (r2 >= along^2: lat2 >= 0 up to rounding)
+        # ahead on it, the full distance behind it
         lat2 = mx(along, zero)
         lat2 *= lat2
         np.subtract(r2, lat2, out=lat2)
+        mx(lat2, zero, out=lat2)  # >= 0 up to rounding for a unit goal direction
         lat2 *= self._path_scale
         lat2 += one
         w /= lat2

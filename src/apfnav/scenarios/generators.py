@@ -563,7 +563,8 @@ def _seabed(p: Mapping[str, Any]) -> dict[str, Any]:
 _FREE_RADIUS_HELP = (
     "no obstacle within this horizontal distance of the start or the goal, m (room to "
     "manoeuvre: a vehicle that starts at cruise speed, or must turn into the goal, needs "
-    "about one turning radius)"
+    "about one turning radius); > 0 measures the whole keep-out in plan, and the obstacle "
+    "count is unchanged (denser outside the free discs)"
 )
 
 
