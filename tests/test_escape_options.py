@@ -1,5 +1,6 @@
-"""The escape options (``escape_scale``, ``escape_weights``): defaults keep the escape as
-it was; ``"goal"`` / ``"both"`` keep the obstacles' push in charge near an obstacle."""
+"""The escape options (``escape_scale``, ``escape_weights``): ``"goal"`` (the default
+scale) and ``"both"`` keep the obstacles' push in charge near an obstacle; ``"unit"`` is
+the escape of apfnav 0.1."""
 
 from __future__ import annotations
 
@@ -18,9 +19,9 @@ SIDE = np.array([0.0, 1.0])
 PULL = np.array([0.1, 0.0])  # lowered pull (goal_factor 0.1): full pull 1
 
 
-def test_defaults_are_the_previous_escape():
+def test_defaults_weigh_the_side_bias_against_the_goal_pull():
     c = ControllerConfig()
-    assert (c.escape_scale, c.escape_weights) == ("unit", "goal")
+    assert (c.escape_scale, c.escape_weights) == ("goal", "goal")
 
 
 @pytest.mark.parametrize("name", ["escape_scale", "escape_weights"])
@@ -85,15 +86,27 @@ def test_both_weights_count_what_the_escape_runs_into():
 
 
 @pytest.mark.slow
-def test_options_cut_collisions_in_a_clutter_world_that_defeats_the_default():
-    """random_circles seed 1000098 (clutter-2d): the default escape drives the robot into
-    a circle beside it; with the options it does not collide."""
+def test_goal_scale_cuts_collisions_in_a_clutter_world_that_defeats_the_unit_scale():
+    """random_circles seed 1000098 (clutter-2d): the escape of apfnav 0.1 drives the robot
+    into a circle beside it; the default (and the options together) do not collide."""
     from apfnav.scenarios.generators import generate
 
     s = generate("random_circles", 1_000_098)
-    assert simulate(s, "potential").outcome == "collided"
+    assert simulate(s, "potential", overrides={"escape_scale": "unit"}).outcome == "collided"
+    assert simulate(s, "potential").outcome != "collided"
     opts = {"escape_scale": "goal", "escape_weights": "both"}
     assert simulate(s, "potential", overrides=opts).outcome != "collided"
+
+
+def test_goal_scale_keeps_the_robot_off_a_corridor_wall():
+    """corridor_2d seed 2000011 (traps): in front of a baffle the unit-scale escape turns
+    the robot into the corridor's wall; the default escape passes the baffle."""
+    from apfnav.scenarios.generators import generate
+
+    s = generate("corridor_2d", 2_000_011)
+    assert simulate(s, "potential", overrides={"escape_scale": "unit"}).outcome == "collided"
+    res = simulate(s, "potential")
+    assert res.outcome == "arrived" and res.metrics["escapes"] >= 1
 
 
 def test_paper_deadlock_scenario_still_escapes_with_the_options():

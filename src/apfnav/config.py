@@ -92,9 +92,10 @@ class ControllerConfig:
         virtual_obstacle_gain: weight multiplier of the virtual obstacle stored at the
             deadlock position (>= 0; 0 stores none).
         escape_scale: what the escape's side vector is weighed against (see
-            :func:`apfnav.controller.escape_direction`): ``"unit"``, the field's direction
-            (the side bias can drive the vehicle into a near obstacle); ``"goal"``, the
-            destination's full pull (the obstacles' push keeps priority near them).
+            :func:`apfnav.controller.escape_direction`): ``"goal"`` (default), the
+            destination's full pull, so the obstacles' push keeps priority near them;
+            ``"unit"`` (apfnav 0.1), the field's direction, which lets the side bias drive
+            the vehicle into an obstacle beside it (a wall of a corridor or a trap).
         escape_weights: obstacle weights during an escape: ``"goal"``, "ahead" and the
             path are the destination's direction, as when the escape began (what the
             escape runs into, on the far side from the destination, counts little);
@@ -157,7 +158,7 @@ class ControllerConfig:
     pin_radius: float | None = None
     virtual_obstacle_gain: float = 2.0
     confirm_hits: int = 1
-    escape_scale: str = "unit"
+    escape_scale: str = "goal"
     escape_weights: str = "goal"
     repulsion_law: str = "inverse"
     body_radius: float = 0.0
@@ -228,7 +229,7 @@ class ControllerConfig:
 
 
 CHOICES: dict[str, tuple[str, ...]] = {
-    "escape_scale": ("unit", "goal"),
+    "escape_scale": ("goal", "unit"),
     "escape_weights": ("goal", "both"),
     "repulsion_law": ("inverse", "clearance"),
     "descent": ("gradient", "lookahead"),
