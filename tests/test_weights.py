@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from apfnav.weights import coordinate_weights, goal_weight, obstacle_weights
+from apfnav.weights import WeightKernel, goal_weight, obstacle_weights
 
 KW = dict(base=4.0, behind_factor=0.25, influence=30.0, path_halfwidth=15.0,
           approach_gain=1.0, approach_distance=15.0, min_distance=0.01)
@@ -73,7 +73,7 @@ def test_fast_kernel_matches_the_documented_formula(dim):
     w = obstacle_weights(off, np.linalg.norm(off, axis=1), heading, goal, **KW)
     np.testing.assert_allclose(w, _reference_weights(off, heading, goal, **KW),
                                rtol=1e-12, atol=1e-15)
-    w2, inv_r = coordinate_weights((off * off).sum(1), off @ heading, off @ goal, **KW)
+    w2, inv_r = WeightKernel(**KW)((off * off).sum(1), off @ heading, off @ goal)
     np.testing.assert_allclose(w2, w, rtol=1e-13)
     np.testing.assert_allclose(inv_r, 1 / np.maximum(np.linalg.norm(off, axis=1), 0.01),
                                rtol=1e-14)

@@ -295,7 +295,7 @@ class AvoidanceController(_Base):
         p = self._p
         self.memory = ObstacleMemory(
             self.dimension, p.capacity, p.merge_distance, p.forget_distance,
-            relevance=p.memory_relevance, use_jit=jit.enabled(),
+            relevance=p.memory_relevance,
         )
         self.monitor = DeadlockMonitor(
             p.deadlock_window, p.progress_ratio, p.min_progress, p.alternation_steps
@@ -314,12 +314,11 @@ class AvoidanceController(_Base):
             )
         # the compiled pass (apfnav.jit) covers the paper's logic; the clutter extensions
         # that need the per-coordinate arrays run on numpy
-        self._jit = jit.enabled() and (
+        self._jit = self.memory.uses_jit and (
             p.repulsion_law != "clearance" and p.descent != "lookahead"
             and p.speed_clearance <= 0.0 and p.escape_weights == "goal"
         )
-        if self._jit:
-            jit.warm_up()
+        if self._jit:  # (the memory, built with use_jit, has compiled the kernels)
             consts = {**self._weights.constants, "forget2": p.forget_distance**2,
                       "confirm": float(p.confirm_hits)}
             self._field_params = np.array([consts[name] for name in jit.FIELD_PARAMS])

@@ -115,6 +115,11 @@ class ObstacleMemory:
         return self._rec[: self._n, : self.dimension] - position
 
     @property
+    def uses_jit(self) -> bool:
+        """Whether this memory runs the compiled kernels (fixed when it was constructed)."""
+        return self._jit
+
+    @property
     def record_matrix(self) -> np.ndarray:
         """The (capacity, D + 5) record matrix itself (rows ``[:len(self)]`` live; columns:
         coordinates, merge count, time last seen, pinned, gain, virtual), for compiled

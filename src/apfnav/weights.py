@@ -40,8 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["goal_weight", "obstacle_weights", "coordinate_weights", "WeightKernel",
-           "APPROACH_CAP"]
+__all__ = ["goal_weight", "obstacle_weights", "WeightKernel", "APPROACH_CAP"]
 
 APPROACH_CAP = 10.0
 """Upper bound of ``d_a / r - 1`` in the approach factor."""
@@ -83,51 +82,18 @@ def obstacle_weights(
         min_distance: distances are clamped here, m.
     """
     distances = np.asarray(distances, dtype=float)
-    w, _ = coordinate_weights(
-        distances * distances, offsets @ heading, offsets @ goal_direction,
-        base=base, behind_factor=behind_factor, influence=influence,
-        path_halfwidth=path_halfwidth, approach_gain=approach_gain,
-        approach_distance=approach_distance, min_distance=min_distance,
-    )
-    return w
-
-
-def coordinate_weights(
-    dist2: np.ndarray,
-    toward: np.ndarray,
-    along: np.ndarray,
-    *,
-    base: float,
-    behind_factor: float,
-    influence: float,
-    path_halfwidth: float,
-    approach_gain: float,
-    approach_distance: float,
-    min_distance: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`obstacle_weights` from precomputed projections.
-
-    Args:
-        dist2: (M,) squared distances of the coordinates from the vehicle, m^2.
-        toward: (M,) offsets projected on the heading reference, ``o_i . h``, m.
-        along: (M,) offsets projected on the goal direction, ``o_i . g``, m.
-        (keywords as in :func:`obstacle_weights`)
-
-    Returns:
-        ``(w, inv_r)``: the (M,) weights and the (M,) inverse clamped distances
-        ``1 / max(r_i, min_distance)``, 1/m (the repulsion needs them too).
-    """
     kernel = WeightKernel(
         base=base, behind_factor=behind_factor, influence=influence,
         path_halfwidth=path_halfwidth, approach_gain=approach_gain,
         approach_distance=approach_distance, min_distance=min_distance,
     )
-    return kernel(np.asarray(dist2, dtype=float), np.asarray(toward, dtype=float),
-                  np.asarray(along, dtype=float))
+    return kernel(distances * distances, np.asarray(offsets @ heading, dtype=float),
+                  np.asarray(offsets @ goal_direction, dtype=float))[0]
 
 
 class WeightKernel:
-    """:func:`coordinate_weights` with its parameters fixed: the controller's hot path.
+    """:func:`obstacle_weights` with its parameters fixed, from precomputed projections:
+    the controller's hot path.
 
     At the sizes of a vehicle's memory (tens of coordinates) the cost is the number of
     numpy calls, not the arithmetic, so the formula is written as few whole-array
@@ -157,7 +123,17 @@ class WeightKernel:
 
     def __call__(self, dist2: np.ndarray, toward: np.ndarray,
                  along: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(w, inv_r)`` of :func:`coordinate_weights` for (M,) float arrays."""
+        """Weights from precomputed geometry.
+
+        Args:
+            dist2: (M,) squared distances of the coordinates from the vehicle, m^2.
+            toward: (M,) offsets projected on the heading reference, ``o_i . h``, m.
+            along: (M,) offsets projected on the goal direction, ``o_i . g``, m.
+
+        Returns:
+            ``(w, inv_r)``: the (M,) weights and the (M,) inverse clamped distances
+            ``1 / max(r_i, min_distance)``, 1/m (the repulsion needs them too).
+        """
         mx, mn, mul = np.maximum, np.minimum, np.multiply
         one, zero = self._one, self._zero
         r2 = mx(dist2, self._r2_min)

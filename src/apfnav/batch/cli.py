@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -27,7 +27,7 @@ from apfnav._cli_common import (
 )
 from apfnav.errors import ApfnavError
 
-__all__ = ["batch", "main", "register", "report"]
+__all__ = ["batch", "main", "register", "report", "run_suite"]
 
 
 def _fail(exc: BaseException) -> typer.Exit:
@@ -58,19 +58,26 @@ def batch(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Run a suite into a results file; runs already stored are skipped (resume)."""
+    run_suite(suite, db, workers=workers, dask=dask, quiet=quiet)
+
+
+def run_suite(suite: Any, db: Path, *, workers: int | None, dask: str | None,
+              quiet: bool) -> Any:
+    """Run ``suite`` (a shipped name, a path or a suite object) into ``db`` as the commands
+    do: a user error prints ``error: ...`` and exits 2, Ctrl-C exits 130 saying how many
+    runs are stored; at the end, one summary line and the first failures on stderr.
+    Returns the :class:`~apfnav.batch.runner.BatchSummary`."""
     from apfnav.batch.runner import run_batch
+    from apfnav.batch.store import ResultStore
 
     try:
         summary = run_batch(suite, db, workers=workers, dask=dask, progress=not quiet)
     except ApfnavError as exc:
         raise _fail(exc) from None
     except KeyboardInterrupt:
-        from apfnav.batch.store import ResultStore
-
         try:
             with ResultStore(db, create=False) as store:
-                n = store.count()
-            stored = f"{n} runs stored in {db}"
+                stored = f"{store.count()} runs stored in {db}"
         except ApfnavError:
             stored = f"nothing stored in {db}"
         typer.echo(f"interrupted: {stored}; run the same command again to resume", err=True)
@@ -86,6 +93,7 @@ def batch(
         typer.echo(f"failed: {scenario} / {label} / seed {seed}: {message}", err=True)
     if len(summary.errors) > 10:
         typer.echo(f"... and {len(summary.errors) - 10} more (see the errors table)", err=True)
+    return summary
 
 
 def report(

@@ -26,8 +26,8 @@ from typing import Annotated
 
 import typer
 
-from apfnav._cli_common import EXIT_INTERRUPTED, check_out_dir, finish_out_dir
-from apfnav.batch.cli import _fail
+from apfnav._cli_common import check_out_dir, finish_out_dir
+from apfnav.batch.cli import _fail, run_suite
 from apfnav.errors import ApfnavError, ConfigError
 
 __all__ = ["barn", "barn_report", "main", "parse_seeds", "register"]
@@ -80,33 +80,15 @@ def barn(
 ) -> None:
     """Run the BARN benchmark (300 worlds, unicycle, 2D LiDAR) into a results file and
     print its table; runs already stored are skipped (resume)."""
-    from apfnav.batch.runner import run_batch
     from apfnav.batch.store import ResultStore
     from apfnav.benchmarks.barn import barn_suite
     from apfnav.benchmarks.barn_report import barn_table, reference_stats, summarize_barn
 
     try:
         suite = barn_suite(worlds, controllers, parse_seeds(seeds))
-        summary = run_batch(suite, db, workers=workers, dask=dask, progress=not quiet)
     except ApfnavError as exc:
         raise _fail(exc) from None
-    except KeyboardInterrupt:
-        try:
-            with ResultStore(db, create=False) as store:
-                stored = f"{store.count()} runs stored in {db}"
-        except ApfnavError:
-            stored = f"nothing stored in {db}"
-        typer.echo(f"interrupted: {stored}; run the same command again to resume", err=True)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    rate = summary.completed / summary.wall_s if summary.wall_s > 0 else 0.0
-    typer.echo(
-        f"barn: {summary.total} runs: {summary.skipped} already stored, "
-        f"{summary.completed} done, {summary.failed} failed in {summary.wall_s:.1f} s "
-        f"({rate:.2f} runs/s) -> {db}",
-        err=True,
-    )
-    for scenario, label, seed, message in summary.errors[:10]:
-        typer.echo(f"failed: {scenario} / {label} / seed {seed}: {message}", err=True)
+    run_suite(suite, db, workers=workers, dask=dask, quiet=quiet)
     with ResultStore(db, create=False) as store:
         rows = store.rows(suite.name)
     wanted = {(h, lab, sd) for h, lab, sd in
