@@ -47,16 +47,18 @@ name = "sequential"
 """
 
 # Long enough to be killed part-way: 24 short 2D runs.
+# long enough that an interrupt sent after the first rows lands part-way (24 runs of 20 m
+# finished in 2 s once the controller got faster, before the signal arrived)
 SLOW = """\
 name = "slow"
 seeds = 3
 
 [[scenarios]]
 generator = "random_circles"
-count = 4
+count = 8
 seed = 3
-distance = 20.0
-max_duration = 40.0
+distance = 30.0
+max_duration = 60.0
 
 [[controllers]]
 name = "potential"
