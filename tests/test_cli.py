@@ -21,6 +21,8 @@ import pytest
 from apfnav.cli import JSON_KEYS, main
 from apfnav.io import atomic_path, write_csv, write_json, write_parquet, write_text
 
+from child_process import default_sigint  # isort: skip
+
 SCENARIO_2D = """\
 name = "cli-2d"
 description = "a circle and a triangle, for CLI tests"
@@ -400,6 +402,7 @@ def test_reproduce_bad_option(capsys):
     assert "--seed" in one_line_error(capsys)
 
 
+
 def test_ctrl_c_exits_130_and_keeps_old_results(tmp_path):
     out = tmp_path / "results"
     out.mkdir()
@@ -407,7 +410,7 @@ def test_ctrl_c_exits_130_and_keeps_old_results(tmp_path):
     (out / "results.csv").write_text("OLD\n")
     proc = subprocess.Popen([*APFNAV, "reproduce", "--out", str(out), "--dpi", "50"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=ENV)
+                            env=ENV, preexec_fn=default_sigint)
     deadline = time.monotonic() + 60
     while not (out / "fig1_field.png").exists() and time.monotonic() < deadline:
         if proc.poll() is not None:

@@ -17,6 +17,8 @@ from apfnav.batch import BatchError, ResultStore, make_executor, run_batch, run_
 from apfnav.metrics import METRIC_KEYS
 from apfnav.suites import parse_suite
 
+from child_process import default_sigint  # isort: skip
+
 TINY = """\
 name = "tiny"
 seeds = [0]
@@ -178,8 +180,10 @@ def _start(suite_file, db, *extra):
         *extra,
     ]
     return subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, text=True
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, text=True,
+        preexec_fn=default_sigint,
     )
+
 
 
 def _wait_for_rows(db, n: int, proc, timeout: float = 60.0) -> int:
