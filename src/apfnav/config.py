@@ -28,6 +28,7 @@ DERIVED_FROM_SENSOR_RANGE: dict[str, float] = {
     "min_progress": 0.05,
     "escape_distance": 0.5,
     "pin_radius": 1.0,
+    "reach_horizon": 1.0,
 }
 """Factor times ``sensor_range`` used for each length parameter left at ``None``."""
 
@@ -114,7 +115,9 @@ class ControllerConfig:
             the lookahead's free way and the speed control.
         descent: ``"gradient"``: the direction of ``-grad P`` (eq. 4, the paper);
             ``"lookahead"`` (2D only): the free direction whose step ends at the lowest
-            potential.
+            potential; ``"reachable"`` (2D and 3D, for a vehicle with a turning radius):
+            the direction whose predicted path (an arc of radius ``reaction_distance``)
+            scores best on the potential, see :mod:`apfnav.reachable`.
         lookahead: step of the lookahead descent, m (> 0).
         lookahead_directions: candidate directions of the lookahead descent (>= 4).
         lookahead_inertia: metres of progress a full reversal of the last direction must
@@ -128,6 +131,21 @@ class ControllerConfig:
             speed, m (>= 0; 0: not used).
         speed_margin: added to ``body_radius`` for the free-way corridor, m (>= 0).
         min_speed: smallest speed fraction commanded while the way is open, in (0, 1].
+
+    Reachable descent (``descent = "reachable"``, see :mod:`apfnav.reachable`; the
+    turning radius is ``reaction_distance``, the hull radius ``body_radius``):
+
+    Attributes:
+        reach_horizon: length of each predicted path, m (default: ``sensor_range``).
+        reach_delay: straight run before the predicted turn starts, m (>= 0): the
+            autopilot's lag.
+        reach_clearance: closest approach wanted to a stored coordinate, m (> 0).
+        reach_headings: candidate azimuths (>= 4; in 3D at each of 5 elevations).
+        reach_inertia: metres of progress a full reversal of the last choice costs (>= 0).
+        reach_vertical_cost: metres of progress per unit of difference between a
+            candidate's vertical component and the field's (>= 0, 3D).
+        reach_barrier: cost of a shortfall from ``reach_clearance``, metres of progress
+            per m^2 (>= 0).
     """
 
     sensor_range: float = 10.0
@@ -171,6 +189,13 @@ class ControllerConfig:
     slow_clearance: float = 0.0
     speed_margin: float = 0.05
     min_speed: float = 0.02
+    reach_horizon: float | None = None
+    reach_delay: float = 3.0
+    reach_clearance: float = 4.0
+    reach_headings: int = 36
+    reach_inertia: float = 6.0
+    reach_vertical_cost: float = 9.0
+    reach_barrier: float = 10.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -232,14 +257,14 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "escape_scale": ("goal", "unit"),
     "escape_weights": ("goal", "both"),
     "repulsion_law": ("inverse", "clearance"),
-    "descent": ("gradient", "lookahead"),
+    "descent": ("gradient", "lookahead", "reachable"),
     "memory_relevance": ("goal", "distance"),
 }
 """The string parameters and their allowed values (the first is the default)."""
 
 # integer parameters: smallest value
 _INTEGER_LOW = {"capacity": 1, "alternation_steps": 0, "lookahead_directions": 4,
-                "confirm_hits": 1}
+                "confirm_hits": 1, "reach_headings": 4}
 # integer parameters with a largest value (confirm_hits: the cap of an entry's merge
 # count, apfnav.memory.MAX_MERGE_COUNT, which a test keeps equal)
 _INTEGER_HIGH = {"confirm_hits": 16}
@@ -248,6 +273,10 @@ _INTEGER_HIGH = {"confirm_hits": 16}
 _RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "body_radius": (0.0, True, math.inf, False),
     "lookahead_inertia": (0.0, True, math.inf, False),
+    "reach_delay": (0.0, True, math.inf, False),
+    "reach_inertia": (0.0, True, math.inf, False),
+    "reach_vertical_cost": (0.0, True, math.inf, False),
+    "reach_barrier": (0.0, True, math.inf, False),
     "speed_clearance": (0.0, True, math.inf, False),
     "slow_clearance": (0.0, True, math.inf, False),
     "speed_margin": (0.0, True, math.inf, False),

@@ -43,6 +43,7 @@ from apfnav.field import (
     repulsion_inverse,
 )
 from apfnav.memory import ObstacleMemory
+from apfnav.reachable import candidate_directions, path_costs, predicted_paths
 from apfnav.weights import WeightKernel, goal_weight
 
 __all__ = ["Command", "AvoidanceController", "PlainPotential", "ControllerConfig",
@@ -275,6 +276,14 @@ class AvoidanceController(_Base):
       sees past the potential barrier at the mouth of a gap, and never takes a blocked
       way. In an escape the escape's vector (Figure 3) is replaced by the free direction
       nearest to it. With no free direction, the most open one is commanded.
+    - ``descent = "reachable"`` (2D and 3D; not an extension for clutter but for vehicles
+      that turn on an arc, e.g. a torpedo AUV): the field, the memory, the weights and the
+      deadlock escape run as above, then the commanded direction is the candidate (or
+      the field's own direction) whose predicted path, an arc of radius
+      ``reaction_distance`` after ``reach_delay`` metres, costs least on the potential
+      (:mod:`apfnav.reachable`); each sensed, confirmed coordinate within ``reach_horizon
+      + reach_clearance`` counts with the weight ``w_o reaction_distance^2``. With none
+      that near, the field's direction is commanded.
     - ``speed_clearance > 0``: speed control (``Command.speed``, a fraction of the
       vehicle's nominal speed)::
 
@@ -324,6 +333,9 @@ class AvoidanceController(_Base):
             self._field_params = np.array([consts[name] for name in jit.FIELD_PARAMS])
             self._drop = np.zeros(p.capacity, dtype=np.bool_)
         self._look = p.descent == "lookahead"
+        self._reachable = p.descent == "reachable"
+        if self._reachable:
+            self._reach_cands = candidate_directions(self.dimension, p.reach_headings)
         if self._look:
             if self.dimension != 2:
                 raise ConfigError(f"descent: 'lookahead' is 2D only, the destination is "
@@ -345,6 +357,7 @@ class AvoidanceController(_Base):
         self._escape_t0 = 0.0
         self._escape_side: np.ndarray | None = None
         self._escape_limit = 0.0
+        self._reach_prev: np.ndarray | None = None
 
     def step(self, position: ArrayLike, detections: ArrayLike | None, t: float = 0.0,
              state: object | None = None) -> Command:
@@ -438,12 +451,43 @@ class AvoidanceController(_Base):
             elif r_d > p.escape_distance:
                 self._streak_decay(x)
         d = self._finish(v, g)
+        if self._reachable and len(mem):
+            d = self._reachable_direction(x, d, state)
         started = self.mode == "escape" and not escaping
         w_used = w_d * p.escape_goal_factor if started else w_d
         speed = 1.0
         if p.speed_clearance > 0.0 and n:
             speed = self._speed(solid, d, self._body_axis(state, heading))
         return Command(d, self.mode, float(w_used), len(mem), self.escapes, speed)
+
+    # -- reachable descent (see the class docstring) ------------------------------------
+    def _reachable_direction(self, x: np.ndarray, d: np.ndarray,
+                             state: object | None) -> np.ndarray:
+        """The reachable descent's direction; ``d`` (the field's) if no sensed, confirmed
+        coordinate is within reach."""
+        p = self._p
+        mem = self.memory
+        off = mem.offsets_from(x)
+        keep = ~mem.virtual
+        if p.confirm_hits > 1:
+            keep &= mem.counts >= p.confirm_hits
+        off = off[keep]
+        reach = p.reach_horizon + p.reach_clearance
+        off = off[np.einsum("md,md->m", off, off) < reach * reach]
+        if not off.shape[0]:
+            return d
+        U = np.vstack([self._reach_cands, d[None, :]])
+        h = self._body_axis(state, d)
+        paths = predicted_paths(h, U, p.reaction_distance, p.reach_horizon, p.reach_delay)
+        cost = path_costs(
+            paths, U, off, x, self.destination, w_d=p.w_d, weight=self._base_w,
+            body_radius=p.body_radius, clearance=p.reach_clearance, barrier=p.reach_barrier,
+            inertia=p.reach_inertia, vertical_cost=p.reach_vertical_cost,
+            previous=self._reach_prev, field=d,
+        )
+        choice = U[int(np.argmin(cost))].copy()
+        self._reach_prev = choice
+        return choice
 
     # -- extensions for clutter (see the class docstring) --------------------------------
     @property

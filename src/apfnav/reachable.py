@@ -1,0 +1,145 @@
+"""Reachable descent: the potential evaluated along the paths a turning vehicle can fly.
+
+A torpedo AUV cannot move along ``-grad P`` (eq. 4) at once: it turns on an arc of its
+turning radius, after the lag of its autopilot. The direction of the gradient at the
+vehicle therefore says little about where it will be in ten seconds; the paths it can
+actually take say more. ``descent = "reachable"`` (:class:`apfnav.AvoidanceController`)
+scores candidate directions by the path the vehicle would follow to each of them and
+commands the best:
+
+* a path runs ``delay`` metres straight along the current heading (the autopilot's lag),
+  then on an arc of radius ``radius`` in the plane of the heading and the candidate, until
+  it points along the candidate, then straight, for ``horizon`` metres in all
+  (:func:`predicted_paths`);
+* its cost (:func:`path_costs`), in metres of progress (``w_d`` times metres): the
+  destination's conic potential ``w_d |end - destination|`` at the end of the path, plus
+  eq. 1 (``w / (s - body_radius)``) at the path's closest approach ``s`` to each stored
+  coordinate, plus ``barrier`` times the squared shortfall of ``s`` from ``clearance``,
+  plus ``inertia`` metres for a full reversal of the last choice and ``vertical_cost``
+  metres per unit of difference between the candidate's vertical component and the
+  field's (3D: a change of depth the field does not ask for costs time and energy; the
+  field's own climb over a ridge or descent to the goal is not penalised).
+
+Candidates (:func:`candidate_directions`): ``headings`` azimuths in the horizontal plane
+(2D: the plane), in 3D at each of the elevations :data:`ELEVATIONS_DEG`, plus the field's
+own direction. World frame, z up, metres; angles in radians in code.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["ELEVATIONS_DEG", "PATH_SAMPLES", "candidate_directions", "predicted_paths",
+           "path_costs"]
+
+ELEVATIONS_DEG = (-20.0, -10.0, 0.0, 10.0, 20.0)
+"""Elevations of the 3D candidate directions, deg (within a torpedo AUV's pitch limits)."""
+PATH_SAMPLES = 30
+"""Points sampled along each predicted path (evenly in arc length, the start excluded)."""
+
+
+def candidate_directions(dimension: int, headings: int) -> np.ndarray:
+    """(K, D) unit candidate directions: ``headings`` azimuths from +x counter-clockwise,
+    in 3D at each elevation of :data:`ELEVATIONS_DEG` (K = headings x 5)."""
+    az = 2.0 * np.pi * np.arange(headings) / headings
+    if dimension == 2:
+        return np.column_stack([np.cos(az), np.sin(az)])
+    el = np.radians(np.asarray(ELEVATIONS_DEG))
+    A, E = np.meshgrid(az, el)
+    A, E = A.ravel(), E.ravel()
+    return np.column_stack([np.cos(E) * np.cos(A), np.cos(E) * np.sin(A), np.sin(E)])
+
+
+def _perpendicular(h: np.ndarray) -> np.ndarray:
+    """A unit vector perpendicular to the unit ``h``: left of it in the horizontal plane,
+    or +y for a vertical ``h``."""
+    left = np.zeros_like(h)
+    left[0], left[1] = -h[1], h[0]
+    n = math.sqrt(float(left @ left))
+    if n > 1e-9:
+        return left / n
+    left[:] = 0.0
+    left[1] = 1.0
+    return left
+
+
+def predicted_paths(heading: np.ndarray, directions: np.ndarray, radius: float,
+                    horizon: float, delay: float = 0.0,
+                    samples: int = PATH_SAMPLES) -> np.ndarray:
+    """(K, S, D) offsets from the vehicle of ``samples`` points along each predicted path.
+
+    Args:
+        heading: (D,) unit vector the vehicle moves along now.
+        directions: (K, D) unit candidate directions.
+        radius: turning radius, m (> 0).
+        horizon: path length, m (> 0).
+        delay: straight run along ``heading`` before the turn starts, m (>= 0).
+        samples: points per path, at ``horizon / samples`` spacing (the start excluded).
+
+    A candidate straight behind turns to the left (:func:`_perpendicular`).
+    """
+    h = heading
+    cth = np.clip(directions @ h, -1.0, 1.0)
+    theta = np.arccos(cth)  # (K,) turn angle
+    e2 = directions - cth[:, None] * h
+    n = np.sqrt(np.einsum("kd,kd->k", e2, e2))
+    turn = n > 1e-9
+    e2[turn] /= n[turn, None]
+    e2[~turn] = _perpendicular(h)
+    s_all = np.arange(1, samples + 1) * (horizon / samples)  # (S,) arc length
+    s = np.maximum(s_all - delay, 0.0)[None, :]  # (1, S) arc length after the delay
+    phi = np.minimum(s / radius, theta[:, None])  # (K, S) angle turned so far
+    rest = np.maximum(s - radius * theta[:, None], 0.0)  # straight after the arc
+    along = np.minimum(s_all, delay)[None, :] + radius * np.sin(phi)  # (K, S)
+    across = radius * (1.0 - np.cos(phi))
+    return (along[:, :, None] * h + across[:, :, None] * e2[:, None, :]
+            + rest[:, :, None] * directions[:, None, :])
+
+
+def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
+               position: np.ndarray, destination: np.ndarray, *, w_d: float,
+               weight: float, body_radius: float, clearance: float, barrier: float,
+               inertia: float, vertical_cost: float, previous: np.ndarray | None,
+               field: np.ndarray | None = None) -> np.ndarray:
+    """(K,) cost of each predicted path, in ``w_d`` x metres (module docstring).
+
+    Args:
+        paths: (K, S, D) from :func:`predicted_paths`.
+        directions: (K, D) the candidates the paths lead to.
+        points: (M, D) offsets of the stored coordinates from the vehicle, m (M may be 0).
+        position, destination: (D,) world frame, m.
+        w_d: destination weight (gradient magnitude of its conic potential).
+        weight: eq. 1 weight of each coordinate, m^2 x w_d.
+        body_radius: hull radius, m; eq. 1 is taken on ``s - body_radius`` (floored at
+            0.1 m).
+        clearance: closest approach wanted to a coordinate, m (lowered, per coordinate, to
+            its present distance: a coordinate already closer is not held against every
+            path).
+        barrier: cost per m^2 of shortfall from ``clearance``, in metres of progress.
+        inertia: metres of progress a full reversal of ``previous`` costs.
+        vertical_cost: metres of progress per unit of difference between the candidate's
+            vertical component and ``field``'s (3D).
+        previous: (D,) the last chosen direction, or None.
+        field: (D,) unit direction of the field (eq. 4); None: horizontal.
+    """
+    K, S, D = paths.shape
+    end = position + paths[:, -1, :]
+    rel = end - destination
+    cost = w_d * np.sqrt(np.einsum("kd,kd->k", rel, rel))
+    if points.shape[0]:
+        r2 = np.einsum("md,md->m", points, points)
+        flat = paths.reshape(K * S, D)
+        d2 = np.einsum("nd,nd->n", flat, flat)[:, None] - 2.0 * (flat @ points.T) + r2[None, :]
+        closest = np.sqrt(np.maximum(d2.reshape(K, S, -1).min(axis=1), 0.0))  # (K, M)
+        cost = cost + (weight / np.maximum(closest - body_radius, 0.1)).sum(axis=1)
+        need = np.minimum(clearance, np.sqrt(r2))
+        short = np.maximum(need[None, :] - closest, 0.0)
+        cost = cost + (barrier * w_d) * np.einsum("km,km->k", short, short)
+    if previous is not None and inertia > 0.0:
+        cost = cost + (0.5 * inertia * w_d) * (1.0 - directions @ previous)
+    if D == 3 and vertical_cost > 0.0:
+        dz = directions[:, 2] - (0.0 if field is None else float(field[2]))
+        cost = cost + (vertical_cost * w_d) * np.abs(dz)
+    return cost

@@ -1,0 +1,161 @@
+"""Tests of the reachable descent: predicted paths, their costs, the controller's choice."""
+
+import math
+
+import numpy as np
+import pytest
+
+from apfnav import AvoidanceController, ControllerConfig
+from apfnav.errors import ConfigError
+from apfnav.reachable import (
+    ELEVATIONS_DEG,
+    candidate_directions,
+    path_costs,
+    predicted_paths,
+)
+from apfnav.sim.simulate import simulate
+
+COSTS = dict(w_d=1.0, weight=100.0, body_radius=0.5, clearance=4.0, barrier=10.0,
+             inertia=0.0, vertical_cost=0.0, previous=None)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_candidates_are_unit_and_cover_the_headings(dim):
+    U = candidate_directions(dim, 36)
+    assert U.shape == (36 * (1 if dim == 2 else len(ELEVATIONS_DEG)), dim)
+    np.testing.assert_allclose(np.linalg.norm(U, axis=1), 1.0)
+    az = np.degrees(np.arctan2(U[:, 1], U[:, 0])) % 360.0
+    np.testing.assert_allclose(np.unique(np.round(az, 6)), np.arange(0.0, 360.0, 10.0))
+    if dim == 3:
+        el = np.degrees(np.arcsin(U[:, 2]))
+        np.testing.assert_allclose(np.unique(np.round(el, 6)), ELEVATIONS_DEG)
+
+
+def test_straight_candidate_is_a_straight_line():
+    h = np.array([1.0, 0.0, 0.0])
+    P = predicted_paths(h, h[None, :], radius=20.0, horizon=30.0, delay=3.0, samples=30)
+    np.testing.assert_allclose(P[0], np.outer(np.arange(1, 31), h), atol=1e-12)
+
+
+def test_turn_runs_straight_then_on_the_circle_then_straight():
+    R, delay = 20.0, 3.0
+    h = np.array([1.0, 0.0])
+    u = np.array([0.0, 1.0])  # a quarter turn to the left
+    P = predicted_paths(h, u[None, :], radius=R, horizon=60.0, delay=delay, samples=600)[0]
+    s = np.arange(1, 601) * 0.1
+    # the delay: along the heading
+    lag = s <= delay
+    np.testing.assert_allclose(P[lag], np.outer(s[lag], h), atol=1e-12)
+    # the arc: on the circle of radius R centred R to the left of where the turn starts
+    arc = (s > delay) & (s <= delay + R * math.pi / 2)
+    centre = np.array([delay, R])
+    np.testing.assert_allclose(np.linalg.norm(P[arc] - centre, axis=1), R, atol=1e-9)
+    # after the arc: straight along the candidate, at the end of the quarter circle
+    after = s > delay + R * math.pi / 2 + 1e-9
+    np.testing.assert_allclose(P[after, 0], delay + R, atol=1e-9)
+    assert np.all(np.diff(P[after, 1]) > 0)
+    # arc length: consecutive samples 0.1 m apart (chords of a 20 m circle)
+    steps = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    np.testing.assert_allclose(steps, 0.1, atol=1e-4)
+
+
+def test_reversal_turns_left():
+    h = np.array([1.0, 0.0, 0.0])
+    P = predicted_paths(h, -h[None, :], radius=10.0, horizon=10.0 * math.pi)
+    # a half circle to +y, ending 20 m to the left of the start
+    assert np.all(P[0, :, 1] >= -1e-12)
+    np.testing.assert_allclose(P[0, -1], [0.0, 20.0, 0.0], atol=1e-9)
+    assert np.all(P[0, :, 2] == 0.0)
+
+
+def test_costs_prefer_the_goal_without_obstacles():
+    x = np.zeros(2)
+    U = candidate_directions(2, 8)
+    P = predicted_paths(np.array([1.0, 0.0]), U, radius=5.0, horizon=20.0)
+    cost = path_costs(P, U, np.empty((0, 2)), x, np.array([100.0, 0.0]), **COSTS)
+    assert int(np.argmin(cost)) == 0  # +x, towards the destination
+
+
+def test_costs_avoid_a_coordinate_on_the_straight_path():
+    x = np.zeros(2)
+    U = candidate_directions(2, 36)
+    h = np.array([1.0, 0.0])
+    P = predicted_paths(h, U, radius=5.0, horizon=30.0)
+    wall = np.array([[15.0, y] for y in np.linspace(-2.0, 2.0, 5)])
+    cost = path_costs(P, U, wall, x, np.array([100.0, 0.0]), **COSTS)
+    best = U[int(np.argmin(cost))]
+    assert abs(best[1]) > 0.1  # turns off the line
+    closest = np.min(np.linalg.norm(P[int(np.argmin(cost))][:, None, :] - wall, axis=2))
+    assert closest >= 3.0
+    # and the straight path costs more than the chosen one by the barrier at least
+    assert cost[0] > cost.min() + 10.0
+
+
+def test_inertia_and_vertical_cost():
+    x = np.zeros(3)
+    U = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+    P = predicted_paths(np.array([1.0, 0.0, 0.0]), U, radius=5.0, horizon=20.0)
+    goal = np.array([100.0, 0.0, 0.0])
+    base = path_costs(P, U, np.empty((0, 3)), x, goal, **COSTS)
+    assert base[0] == pytest.approx(base[1])  # left and right are alike
+    kw = dict(COSTS, inertia=6.0, previous=U[1])
+    kept = path_costs(P, U, np.empty((0, 3)), x, goal, **kw)
+    assert kept[1] == pytest.approx(base[1]) and kept[0] == pytest.approx(base[0] + 6.0)
+    kw = dict(COSTS, vertical_cost=9.0)
+    climb = path_costs(P, U, np.empty((0, 3)), x, goal, **kw)
+    assert climb[2] == pytest.approx(base[2] + 9.0) and climb[0] == pytest.approx(base[0])
+
+
+def reachable_config(**kw):
+    return ControllerConfig(sensor_range=30.0, reaction_distance=20.0, w_o=0.3,
+                            descent="reachable", body_radius=0.5, **kw)
+
+
+@pytest.mark.usefixtures("kernel_backend")
+def test_controller_turns_before_a_wall_the_gradient_meets_head_on():
+    goal = np.array([200.0, 0.0, -40.0])
+    x = np.array([0.0, 0.0, -40.0])
+    wall = np.array([[25.0, y, -40.0] for y in np.linspace(-1.0, 1.0, 3)])
+
+    class Moving:  # a vehicle state: moving along +x at 1.5 m/s
+        velocity = np.array([1.5, 0.0, 0.0])
+
+    grad = AvoidanceController(reachable_config().with_overrides(descent="gradient"), goal)
+    reach = AvoidanceController(reachable_config(), goal)
+    d_grad = grad.step(x, wall, 0.0, Moving()).direction
+    d_reach = reach.step(x, wall, 0.0, Moving()).direction
+    assert abs(d_grad[1]) < 0.05  # head-on: the field still points nearly straight on
+    assert abs(d_reach[1]) > 0.15  # the reachable descent turns now, 25 m out
+    # the same input gives the same choice
+    again = AvoidanceController(reachable_config(), goal)
+    np.testing.assert_array_equal(again.step(x, wall, 0.0, Moving()).direction, d_reach)
+
+
+@pytest.mark.usefixtures("kernel_backend")
+def test_controller_uses_the_field_when_nothing_is_in_reach():
+    goal = np.array([200.0, 50.0])
+    cfg = ControllerConfig(sensor_range=10.0, descent="reachable")
+    grad = AvoidanceController(cfg.with_overrides(descent="gradient"), goal)
+    reach = AvoidanceController(cfg, goal)
+    far = np.array([[0.0, 40.0]])  # stored, but beyond reach_horizon + reach_clearance
+    for t in (0.0, 0.1):
+        a = grad.step(np.zeros(2), far, t).direction
+        b = reach.step(np.zeros(2), far, t).direction
+        np.testing.assert_allclose(a, b)
+
+
+def test_config_checks():
+    with pytest.raises(ConfigError, match="reach_headings"):
+        ControllerConfig(reach_headings=3)
+    with pytest.raises(ConfigError, match="reach_clearance"):
+        ControllerConfig(reach_clearance=0.0)
+    with pytest.raises(ConfigError, match="descent"):
+        ControllerConfig(descent="arc")
+    assert ControllerConfig(sensor_range=30.0).resolved().reach_horizon == 30.0
+
+
+def test_auv_scenario_arrives_with_the_reachable_descent():
+    res = simulate("horizontal-3d", "potential",
+                   overrides={"descent": "reachable", "body_radius": 0.5})
+    assert res.outcome == "arrived"
+    assert res.metrics["min_clearance_m"] > 0.0
