@@ -100,12 +100,18 @@ def test_goal_scale_cuts_collisions_in_a_clutter_world_that_defeats_the_unit_sca
 
 def test_goal_scale_keeps_the_robot_off_a_corridor_wall():
     """corridor_2d seed 2000011 (traps): in front of a baffle the unit-scale escape turns
-    the robot into the corridor's wall; the default escape passes the baffle."""
+    the robot into the corridor's wall; the default escape passes the baffle. Measured
+    with the generic ``approach_gain`` and ``escape_growth`` (the set the example was found
+    with): with the point robot's set of ``deadlock-2d`` since #5 the unit-scale escape
+    does not collide here."""
     from apfnav.scenarios.generators import generate
 
     s = generate("corridor_2d", 2_000_011)
-    assert simulate(s, "potential", overrides={"escape_scale": "unit"}).outcome == "collided"
-    res = simulate(s, "potential")
+    generic = {"approach_gain": ControllerConfig.approach_gain,
+               "escape_growth": ControllerConfig.escape_growth}
+    unit = simulate(s, "potential", overrides={**generic, "escape_scale": "unit"})
+    assert unit.outcome == "collided"
+    res = simulate(s, "potential", overrides=generic)
     assert res.outcome == "arrived" and res.metrics["escapes"] >= 1
 
 
