@@ -16,7 +16,10 @@ mode as a moving vehicle would:
 - ``escape``: ``steady`` with the default detector: the still vehicle is (rightly) found
   in a deadlock (by the 10 s progress window at 8 and 512 points, by the sign-alternation
   check within a few steps at 64) and most steps run in Figure 3's escape, the stored
-  coordinates pinned.
+  coordinates pinned;
+- ``reach``: ``steady`` with ``descent = "reachable"`` (``apfnav.reachable``: 36 x 5
+  predicted paths in 3D, 36 in 2D, scored against the stored coordinates within 34 m,
+  here most of them).
 
 Merge, forget, weights, gradient and the deadlock monitor run in all three. The last
 column is the share of steps in ``track`` mode. Each row is measured with the numpy code
@@ -40,6 +43,8 @@ def bench(dim: int, size: int, repeat: int, cls=AvoidanceController,
     """(median us per step, share of steps in track mode)."""
     rng = np.random.default_rng(0)
     quiet = {} if regime == "escape" else {"deadlock_window": 1e9, "alternation_steps": 0}
+    if regime == "reach":
+        quiet.update(descent="reachable", body_radius=0.5, reaction_distance=20.0)
     cfg = ControllerConfig(sensor_range=30.0, capacity=size, merge_distance=0.5, **quiet)
     goal = np.zeros(dim)
     goal[0] = 1000.0
@@ -76,7 +81,7 @@ def main() -> None:
           f"{'median us/step':>15} {'track':>6}")
     for backend in backends:
         jit.set_enabled(backend == "jit")
-        for regime in ("steady", "insert", "escape"):
+        for regime in ("steady", "insert", "escape", "reach"):
             for dim in (2, 3):
                 for size in (8, 64, 512):
                     us, share = bench(dim, size, args.repeat, AvoidanceController, regime)

@@ -15,8 +15,8 @@ from apfnav.reachable import (
 )
 from apfnav.sim.simulate import simulate
 
-COSTS = dict(w_d=1.0, weight=100.0, body_radius=0.5, clearance=4.0, barrier=10.0,
-             inertia=0.0, vertical_cost=0.0, previous=None)
+COSTS = dict(goal_weight=1e4, w_d=1.0, min_distance=0.01, weight=100.0, body_radius=0.5,
+             clearance=4.0, barrier=10.0, inertia=0.0, vertical_cost=0.0, previous=None)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -89,6 +89,18 @@ def test_costs_avoid_a_coordinate_on_the_straight_path():
     assert closest >= 3.0
     # and the straight path costs more than the chosen one by the barrier at least
     assert cost[0] > cost.min() + 10.0
+
+
+def test_a_path_through_the_destination_beats_one_that_ends_nearer_it():
+    x = np.zeros(2)
+    goal = np.array([20.0, 0.0])
+    f = np.linspace(1.0 / 30.0, 1.0, 30)[:, None]
+    through = f * np.array([30.0, 0.0])  # through the goal, ending 10 m beyond it
+    beside = f * np.array([20.0, 9.0])  # ending 9 m from it, never nearer than 8 m
+    P = np.stack([through, beside])
+    U = P[:, -1] / np.linalg.norm(P[:, -1], axis=1)[:, None]
+    cost = path_costs(P, U, np.empty((0, 2)), x, goal, **COSTS)
+    assert cost[0] < cost[1]  # the path's nearest point counts, not its end
 
 
 def test_inertia_and_vertical_cost():

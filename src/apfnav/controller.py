@@ -282,8 +282,8 @@ class AvoidanceController(_Base):
       the field's own direction) whose predicted path, an arc of radius
       ``reaction_distance`` after ``reach_delay`` metres, costs least on the potential
       (:mod:`apfnav.reachable`); each sensed, confirmed coordinate within ``reach_horizon
-      + reach_clearance`` counts with the weight ``w_o reaction_distance^2``. With none
-      that near, the field's direction is commanded.
+      + reach_clearance`` counts, with its weight of this step in eq. 1 and in full in the
+      clearance barrier. With none that near, the field's direction is commanded.
     - ``speed_clearance > 0``: speed control (``Command.speed``, a fraction of the
       vehicle's nominal speed)::
 
@@ -452,7 +452,7 @@ class AvoidanceController(_Base):
                 self._streak_decay(x)
         d = self._finish(v, g)
         if self._reachable and len(mem):
-            d = self._reachable_direction(x, d, state)
+            d = self._reachable_direction(x, d, state, heading, g, w_d)
         started = self.mode == "escape" and not escaping
         w_used = w_d * p.escape_goal_factor if started else w_d
         speed = 1.0
@@ -461,26 +461,29 @@ class AvoidanceController(_Base):
         return Command(d, self.mode, float(w_used), len(mem), self.escapes, speed)
 
     # -- reachable descent (see the class docstring) ------------------------------------
-    def _reachable_direction(self, x: np.ndarray, d: np.ndarray,
-                             state: object | None) -> np.ndarray:
+    def _reachable_direction(self, x: np.ndarray, d: np.ndarray, state: object | None,
+                             heading: np.ndarray, g: np.ndarray, w_d: float) -> np.ndarray:
         """The reachable descent's direction; ``d`` (the field's) if no sensed, confirmed
-        coordinate is within reach."""
+        coordinate is within reach. ``heading``, ``g``: "ahead" and the goal direction of
+        this step's weights; ``w_d``: this step's destination weight."""
         p = self._p
         mem = self.memory
         off = mem.offsets_from(x)
-        keep = ~mem.virtual
+        d2 = np.einsum("md,md->m", off, off)
+        reach = p.reach_horizon + p.reach_clearance
+        keep = ~mem.virtual & (d2 < reach * reach)
         if p.confirm_hits > 1:
             keep &= mem.counts >= p.confirm_hits
-        off = off[keep]
-        reach = p.reach_horizon + p.reach_clearance
-        off = off[np.einsum("md,md->m", off, off) < reach * reach]
-        if not off.shape[0]:
+        if not keep.any():
             return d
+        off, d2 = off[keep], d2[keep]
+        w = self._weights(d2, off @ heading, off @ g)[0] * mem.gains[keep]
         U = np.vstack([self._reach_cands, d[None, :]])
         h = self._body_axis(state, d)
         paths = predicted_paths(h, U, p.reaction_distance, p.reach_horizon, p.reach_delay)
         cost = path_costs(
-            paths, U, off, x, self.destination, w_d=p.w_d, weight=self._base_w,
+            paths, U, off, x, self.destination, goal_weight=w_d, w_d=p.w_d,
+            min_distance=p.min_distance, weight=w,
             body_radius=p.body_radius, clearance=p.reach_clearance, barrier=p.reach_barrier,
             inertia=p.reach_inertia, vertical_cost=p.reach_vertical_cost,
             previous=self._reach_prev, field=d,

@@ -11,8 +11,10 @@ commands the best:
   then on an arc of radius ``radius`` in the plane of the heading and the candidate, until
   it points along the candidate, then straight, for ``horizon`` metres in all
   (:func:`predicted_paths`);
-* its cost (:func:`path_costs`), in metres of progress (``w_d`` times metres): the
-  destination's conic potential ``w_d |end - destination|`` at the end of the path, plus
+* its cost (:func:`path_costs`), in metres of progress (``w_d`` times metres): eq. 2,
+  ``-W / |p - destination|`` with this step's destination weight ``W`` (far from the
+  destination, one metre nearer is worth ``w_d``), at the path's point ``p`` nearest the
+  destination (its end, unless the path passes the destination), plus
   eq. 1 (``w / (s - body_radius)``) at the path's closest approach ``s`` to each stored
   coordinate, plus ``barrier`` times the squared shortfall of ``s`` from ``clearance``,
   plus ``inertia`` metres for a full reversal of the last choice and ``vertical_cost``
@@ -99,8 +101,9 @@ def predicted_paths(heading: np.ndarray, directions: np.ndarray, radius: float,
 
 
 def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
-               position: np.ndarray, destination: np.ndarray, *, w_d: float,
-               weight: float, body_radius: float, clearance: float, barrier: float,
+               position: np.ndarray, destination: np.ndarray, *, goal_weight: float,
+               w_d: float, min_distance: float,
+               weight: float | np.ndarray, body_radius: float, clearance: float, barrier: float,
                inertia: float, vertical_cost: float, previous: np.ndarray | None,
                field: np.ndarray | None = None) -> np.ndarray:
     """(K,) cost of each predicted path, in ``w_d`` x metres (module docstring).
@@ -110,8 +113,10 @@ def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
         directions: (K, D) the candidates the paths lead to.
         points: (M, D) offsets of the stored coordinates from the vehicle, m (M may be 0).
         position, destination: (D,) world frame, m.
-        w_d: destination weight (gradient magnitude of its conic potential).
-        weight: eq. 1 weight of each coordinate, m^2 x w_d.
+        goal_weight: this step's destination weight ``W`` of eq. 2 (``-W / r``), m^2 x w_d.
+        w_d: the destination's pull far from it (the unit of the other terms).
+        min_distance: softening radius of eq. 2, m.
+        weight: eq. 1 weight of the coordinates, one for all or (M,), m^2 x w_d.
         body_radius: hull radius, m; eq. 1 is taken on ``s - body_radius`` (floored at
             0.1 m).
         clearance: closest approach wanted to a coordinate, m (lowered, per coordinate, to
@@ -125,15 +130,15 @@ def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
         field: (D,) unit direction of the field (eq. 4); None: horizontal.
     """
     K, S, D = paths.shape
-    end = position + paths[:, -1, :]
-    rel = end - destination
-    cost = w_d * np.sqrt(np.einsum("kd,kd->k", rel, rel))
+    rel = paths + (position - destination)  # (K, S, D) path points from the destination
+    nearest = np.sqrt(np.einsum("ksd,ksd->ks", rel, rel).min(axis=1))
+    cost = -goal_weight / np.maximum(nearest, min_distance)
     if points.shape[0]:
         r2 = np.einsum("md,md->m", points, points)
         flat = paths.reshape(K * S, D)
         d2 = np.einsum("nd,nd->n", flat, flat)[:, None] - 2.0 * (flat @ points.T) + r2[None, :]
         closest = np.sqrt(np.maximum(d2.reshape(K, S, -1).min(axis=1), 0.0))  # (K, M)
-        cost = cost + (weight / np.maximum(closest - body_radius, 0.1)).sum(axis=1)
+        cost = cost + (np.asarray(weight) / np.maximum(closest - body_radius, 0.1)).sum(1)
         need = np.minimum(clearance, np.sqrt(r2))
         short = np.maximum(need[None, :] - closest, 0.0)
         cost = cost + (barrier * w_d) * np.einsum("km,km->k", short, short)
