@@ -96,8 +96,10 @@ def predicted_paths(heading: np.ndarray, directions: np.ndarray, radius: float,
     rest = np.maximum(s - radius * theta[:, None], 0.0)  # straight after the arc
     along = np.minimum(s_all, delay)[None, :] + radius * np.sin(phi)  # (K, S)
     across = radius * (1.0 - np.cos(phi))
-    return (along[:, :, None] * h + across[:, :, None] * e2[:, None, :]
-            + rest[:, :, None] * directions[:, None, :])
+    paths = along[:, :, None] * h
+    paths += across[:, :, None] * e2[:, None, :]
+    paths += rest[:, :, None] * directions[:, None, :]
+    return paths
 
 
 def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
@@ -136,7 +138,10 @@ def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
     if points.shape[0]:
         r2 = np.einsum("md,md->m", points, points)
         flat = paths.reshape(K * S, D)
-        d2 = np.einsum("nd,nd->n", flat, flat)[:, None] - 2.0 * (flat @ points.T) + r2[None, :]
+        d2 = flat @ points.T  # (K S, M): |p|^2 - 2 p.q + |q|^2, in place
+        d2 *= -2.0
+        d2 += np.einsum("nd,nd->n", flat, flat)[:, None]
+        d2 += r2[None, :]
         closest = np.sqrt(np.maximum(d2.reshape(K, S, -1).min(axis=1), 0.0))  # (K, M)
         cost = cost + (np.asarray(weight) / np.maximum(closest - body_radius, 0.1)).sum(1)
         need = np.minimum(clearance, np.sqrt(r2))
