@@ -144,7 +144,13 @@ def test_controller_turns_before_a_wall_the_gradient_meets_head_on():
 
 
 @pytest.mark.usefixtures("kernel_backend")
-def test_controller_uses_the_field_when_nothing_is_in_reach():
+def test_controller_uses_the_field_when_nothing_is_in_reach(monkeypatch):
+    import apfnav.controller as controller_module
+
+    def no_paths(*args, **kwargs):
+        raise AssertionError("paths predicted with nothing in reach")
+
+    monkeypatch.setattr(controller_module, "predicted_paths", no_paths)
     goal = np.array([200.0, 50.0])
     cfg = ControllerConfig(sensor_range=10.0, descent="reachable")
     grad = AvoidanceController(cfg.with_overrides(descent="gradient"), goal)
@@ -154,11 +160,138 @@ def test_controller_uses_the_field_when_nothing_is_in_reach():
         a = grad.step(np.zeros(2), far, t).direction
         b = reach.step(np.zeros(2), far, t).direction
         np.testing.assert_allclose(a, b)
+    assert len(reach.memory) == 1 and reach._reach_prev is None
+
+
+def moving_state(velocity):
+    class State:  # a vehicle state: only its world-frame velocity is read
+        pass
+
+    st = State()
+    st.velocity = np.asarray(velocity, dtype=float)
+    return st
+
+
+def test_the_choice_is_what_is_commanded_next_and_is_forgotten_when_clear():
+    goal = np.array([200.0, 0.0, -40.0])
+    wall = np.array([[25.0, y, -40.0] for y in np.linspace(-1.0, 1.0, 3)])
+    ctrl = AvoidanceController(reachable_config(), goal)
+    x = np.array([0.0, 0.0, -40.0])
+    first = ctrl.step(x, wall, 0.0).direction  # no state: the first step's axis is the field
+    np.testing.assert_array_equal(ctrl._last, first)  # "ahead" of the next step
+    assert ctrl._reach_prev is not None
+    # far past the wall (forgotten), nothing in reach: the choice is dropped
+    ctrl.step(np.array([150.0, 0.0, -40.0]), None, 0.1, moving_state([1.5, 0.0, 0.0]))
+    assert len(ctrl.memory) == 0 and ctrl._reach_prev is None
+    ctrl.step(x, wall, 0.2)
+    ctrl.reset()
+    assert ctrl._reach_prev is None and ctrl._last is None
+
+
+def test_no_reachable_choice_in_an_escape():
+    goal = np.array([40.0, 0.0])
+    cfg = ControllerConfig(sensor_range=8.0, descent="reachable", reaction_distance=1.0,
+                           reach_delay=0.0, reach_clearance=0.5)
+    ctrl = AvoidanceController(cfg, goal)
+    wall = np.array([[3.0, y] for y in np.linspace(-2.0, 2.0, 11)])
+    escaped = False
+    for k in range(400):  # the vehicle held still in front of a wall: a deadlock
+        cmd = ctrl.step(np.zeros(2), wall, 0.1 * k)
+        if cmd.mode == "escape":
+            escaped = True
+            assert ctrl._reach_prev is None  # the escape's own direction is commanded
+    assert escaped
+
+
+def test_identical_paths_go_to_the_least_turn():
+    # with a 20 m radius and 27 m after the delay, turns beyond 74 deg give one path
+    h = np.array([1.0, 0.0])
+    U = candidate_directions(2, 36)
+    P = predicted_paths(h, U, radius=20.0, horizon=30.0, delay=3.0)
+    same = np.all(np.isclose(P, P[9]), axis=(1, 2))  # the same path as +90 deg
+    assert same.sum() > 3  # 90 .. 180 deg to the left are all alike
+    goal = np.array([-100.0, 0.0])  # straight behind: every large turn ties
+    cost = path_costs(P, U, np.empty((0, 2)), np.zeros(2), goal,
+                      **dict(COSTS, goal_weight=1e4), heading=h)
+    k = int(np.argmin(cost))
+    turn = np.degrees(np.arccos(np.clip(U[k] @ h, -1.0, 1.0)))
+    others = np.degrees(np.arccos(np.clip(U[same & (np.arange(36) != k)] @ h, -1.0, 1.0)))
+    assert np.all(turn < others)
+
+
+def test_a_3d_turn_stays_in_the_plane_of_heading_and_candidate_and_ends_along_it():
+    h = np.array([1.0, 0.0, 0.0])
+    u = np.array([0.0, math.cos(0.4), math.sin(0.4)])  # left and up
+    P = predicted_paths(h, u[None, :], radius=10.0, horizon=40.0, delay=2.0, samples=400)[0]
+    normal = np.cross(h, u)
+    np.testing.assert_allclose(P @ normal, 0.0, atol=1e-9)
+    end_dir = P[-1] - P[-2]
+    np.testing.assert_allclose(end_dir / np.linalg.norm(end_dir), u, atol=1e-9)
+
+
+def test_a_vertical_heading_turns_by_plus_y_when_reversing():
+    h = np.array([0.0, 0.0, 1.0])
+    P = predicted_paths(h, -h[None, :], radius=5.0, horizon=5.0 * math.pi)
+    np.testing.assert_allclose(P[0, -1], [0.0, 10.0, 0.0], atol=1e-9)
+
+
+def test_vertical_cost_is_measured_from_the_field():
+    P = predicted_paths(np.array([1.0, 0.0, 0.0]),
+                        np.array([[1.0, 0.0, 0.0], [math.cos(0.3), 0.0, math.sin(0.3)]]),
+                        radius=5.0, horizon=20.0)
+    U = np.array([[1.0, 0.0, 0.0], [math.cos(0.3), 0.0, math.sin(0.3)]])
+    goal = np.array([100.0, 0.0, 0.0])
+    base = path_costs(P, U, np.empty((0, 3)), np.zeros(3), goal, **COSTS)
+    kw = dict(COSTS, vertical_cost=9.0)
+    climbing_field = path_costs(P, U, np.empty((0, 3)), np.zeros(3), goal, field=U[1], **kw)
+    assert climbing_field[1] == pytest.approx(base[1])  # what the field asks costs nothing
+    assert climbing_field[0] == pytest.approx(base[0] + 9.0 * math.sin(0.3))
+
+
+def test_virtual_points_push_but_ask_no_clearance():
+    x = np.zeros(2)
+    U = np.array([[1.0, 0.0]])
+    P = predicted_paths(np.array([1.0, 0.0]), U, radius=5.0, horizon=20.0)
+    pt = np.array([[10.0, 1.0]])  # 1 m off the straight path
+    goal = np.array([100.0, 0.0])
+    sensed = path_costs(P, U, pt, x, goal, **COSTS)
+    kw = dict(COSTS, clearance=np.array([0.0]))
+    virtual = path_costs(P, U, pt, x, goal, **kw)
+    none = path_costs(P, U, np.empty((0, 2)), x, goal, **COSTS)
+    assert none[0] < virtual[0] < sensed[0]
+    assert sensed[0] - virtual[0] == pytest.approx(10.0 * 3.0**2)  # the barrier: 3 m short
+
+
+def test_numpy_and_compiled_kernels_choose_the_same():
+    pytest.importorskip("numba")
+    from apfnav import jit
+
+    goal = np.array([200.0, 0.0, -40.0])
+    rng = np.random.default_rng(3)
+    pts = rng.uniform([10.0, -15.0, -50.0], [40.0, 15.0, -30.0], (40, 3))
+    out = {}
+    for backend in (False, True):
+        jit.set_enabled(backend)
+        try:
+            ctrl = AvoidanceController(reachable_config(), goal)
+            out[backend] = [ctrl.step(np.array([0.5 * k, 0.0, -40.0]), pts[k % 40:k % 40 + 3],
+                                      0.1 * k, moving_state([1.5, 0.0, 0.0])).direction
+                            for k in range(30)]
+        finally:
+            jit.set_enabled(None)
+    np.testing.assert_allclose(np.array(out[False]), np.array(out[True]), atol=1e-9)
 
 
 def test_config_checks():
     with pytest.raises(ConfigError, match="reach_headings"):
         ControllerConfig(reach_headings=3)
+    with pytest.raises(ConfigError, match="reach_headings"):
+        ControllerConfig(reach_headings=361)
+    for name in ("reach_delay", "reach_inertia", "reach_barrier", "reach_vertical_cost"):
+        with pytest.raises(ConfigError, match=name):
+            ControllerConfig(**{name: -1.0})
+    with pytest.raises(ConfigError, match="reach_horizon"):
+        ControllerConfig(reach_horizon=0.0)
     with pytest.raises(ConfigError, match="reach_clearance"):
         ControllerConfig(reach_clearance=0.0)
     with pytest.raises(ConfigError, match="descent"):
@@ -167,7 +300,19 @@ def test_config_checks():
 
 
 def test_auv_scenario_arrives_with_the_reachable_descent():
-    res = simulate("horizontal-3d", "potential",
-                   overrides={"descent": "reachable", "body_radius": 0.5})
+    reach = simulate("horizontal-3d", "potential",
+                     overrides={"descent": "reachable", "body_radius": 0.5}, record_hits=False)
+    grad = simulate("horizontal-3d", "potential", record_hits=False)
+    assert reach.outcome == "arrived"
+    # it flew another path (it turns earlier and passes the obstacle closer)
+    assert reach.metrics["path_length_m"] != pytest.approx(grad.metrics["path_length_m"],
+                                                           abs=0.5)
+    assert reach.metrics["min_clearance_m"] >= 3.0
+
+
+def test_2d_point_robot_arrives_with_the_reachable_descent():
+    res = simulate("deadlock-2d", "potential", record_hits=False,
+                   overrides={"descent": "reachable", "body_radius": 0.3,
+                              "reach_delay": 0.0, "reach_clearance": 0.5})
     assert res.outcome == "arrived"
     assert res.metrics["min_clearance_m"] > 0.0

@@ -43,7 +43,8 @@ class ControllerConfig:
         reaction_distance: distance at which the vehicle must start reacting to an
             obstacle ahead, m: a property of its dynamics (an ideal robot that stops at
             once needs little; a torpedo AUV about its turning radius). Sets the scale of
-            the obstacle weight. The simulator takes it from the vehicle model.
+            the obstacle weight, and is the turning radius of ``descent = "reachable"``.
+            The simulator takes it from the vehicle model.
         w_o: obstacle weight in units of ``reaction_distance^2`` (> 0): one stored
             coordinate at ``sqrt(w_o / w_d) * reaction_distance`` balances the far-goal pull.
         w_d: destination weight (> 0); with ``adapt_goal_weight`` it is the magnitude of
@@ -136,16 +137,22 @@ class ControllerConfig:
     turning radius is ``reaction_distance``, the hull radius ``body_radius``):
 
     Attributes:
-        reach_horizon: length of each predicted path, m (default: ``sensor_range``).
+        reach_horizon: length of each predicted path, m (> 0; default: ``sensor_range``).
         reach_delay: straight run before the predicted turn starts, m (>= 0): the
             autopilot's lag.
-        reach_clearance: closest approach wanted to a stored coordinate, m (> 0).
-        reach_headings: candidate azimuths (>= 4; in 3D at each of 5 elevations).
-        reach_inertia: metres of progress a full reversal of the last choice costs (>= 0).
-        reach_vertical_cost: metres of progress per unit of difference between a
-            candidate's vertical component and the field's (>= 0, 3D).
-        reach_barrier: cost of a shortfall from ``reach_clearance``, metres of progress
-            per m^2 (>= 0).
+        reach_clearance: closest approach wanted to a sensed coordinate, m (> 0).
+        reach_headings: candidate azimuths, integer in [4, 360] (in 3D at each of 5
+            elevations).
+        reach_inertia: cost of a full reversal of the last choice (>= 0).
+        reach_vertical_cost: cost per unit of difference between a candidate's vertical
+            component and the field's (>= 0, 3D).
+        reach_barrier: cost per m^2 of shortfall from ``reach_clearance`` (>= 0).
+
+    The costs are in units of ``w_d`` x m, "metres of progress" towards a far
+    destination (see :mod:`apfnav.reachable`). The defaults of ``reach_delay`` and
+    ``reach_clearance`` (absolute metres, not scaled) and of the costs were set for the
+    REMUS 100 class AUV (30 m sonar, 20.8 m turning radius); a smaller vehicle needs
+    smaller ones.
     """
 
     sensor_range: float = 10.0
@@ -267,7 +274,7 @@ _INTEGER_LOW = {"capacity": 1, "alternation_steps": 0, "lookahead_directions": 4
                 "confirm_hits": 1, "reach_headings": 4}
 # integer parameters with a largest value (confirm_hits: the cap of an entry's merge
 # count, apfnav.memory.MAX_MERGE_COUNT, which a test keeps equal)
-_INTEGER_HIGH = {"confirm_hits": 16}
+_INTEGER_HIGH = {"confirm_hits": 16, "reach_headings": 360}
 
 # name: (low, low inclusive, high, high inclusive); default is (0, exclusive, inf, exclusive)
 _RANGES: dict[str, tuple[float, bool, float, bool]] = {

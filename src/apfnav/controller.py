@@ -43,7 +43,12 @@ from apfnav.field import (
     repulsion_inverse,
 )
 from apfnav.memory import ObstacleMemory
-from apfnav.reachable import candidate_directions, path_costs, predicted_paths
+from apfnav.reachable import (
+    candidate_directions,
+    path_costs,
+    path_samples,
+    predicted_paths,
+)
 from apfnav.weights import WeightKernel, goal_weight
 
 __all__ = ["Command", "AvoidanceController", "PlainPotential", "ControllerConfig",
@@ -278,12 +283,14 @@ class AvoidanceController(_Base):
       nearest to it. With no free direction, the most open one is commanded.
     - ``descent = "reachable"`` (2D and 3D; not an extension for clutter but for vehicles
       that turn on an arc, e.g. a torpedo AUV): the field, the memory, the weights and the
-      deadlock escape run as above, then the commanded direction is the candidate (or
-      the field's own direction) whose predicted path, an arc of radius
+      deadlock detector run as above; in track mode the commanded direction is then the
+      candidate (or the field's own direction) whose predicted path, an arc of radius
       ``reaction_distance`` after ``reach_delay`` metres, costs least on the potential
-      (:mod:`apfnav.reachable`); each sensed, confirmed coordinate within ``reach_horizon
-      + reach_clearance`` counts, with its weight of this step in eq. 1 and in full in the
-      clearance barrier. With none that near, the field's direction is commanded.
+      (:mod:`apfnav.reachable`). Each stored coordinate within ``reach_horizon +
+      reach_clearance`` counts in eq. 1 with this step's weight; the sensed, confirmed
+      ones also in the clearance barrier. With no sensed, confirmed coordinate that near,
+      and throughout an escape (Figure 3's direction is commanded as it is), the field's
+      direction is commanded.
     - ``speed_clearance > 0``: speed control (``Command.speed``, a fraction of the
       vehicle's nominal speed)::
 
@@ -450,9 +457,13 @@ class AvoidanceController(_Base):
                     v = self._nearest_free(v, free)
             elif r_d > p.escape_distance:
                 self._streak_decay(x)
+        last = self._last
         d = self._finish(v, g)
-        if self._reachable and len(mem):
-            d = self._reachable_direction(x, d, state, heading, g, w_d)
+        if self._reachable:
+            if self.mode == "track" and len(mem):
+                d = self._reachable_direction(x, d, state, heading, g, w_d, last)
+            else:  # nothing stored, or an escape (Figure 3's direction as it is)
+                self._reach_prev = None
         started = self.mode == "escape" and not escaping
         w_used = w_d * p.escape_goal_factor if started else w_d
         speed = 1.0
@@ -462,34 +473,44 @@ class AvoidanceController(_Base):
 
     # -- reachable descent (see the class docstring) ------------------------------------
     def _reachable_direction(self, x: np.ndarray, d: np.ndarray, state: object | None,
-                             heading: np.ndarray, g: np.ndarray, w_d: float) -> np.ndarray:
-        """The reachable descent's direction; ``d`` (the field's) if no sensed, confirmed
-        coordinate is within reach. ``heading``, ``g``: "ahead" and the goal direction of
-        this step's weights; ``w_d``: this step's destination weight."""
+                             heading: np.ndarray, g: np.ndarray, w_d: float,
+                             last: np.ndarray | None) -> np.ndarray:
+        """The reachable descent's direction (track mode); ``d`` (the field's) if no sensed,
+        confirmed coordinate is within reach. ``heading``, ``g``: "ahead" and the goal
+        direction of this step's weights; ``w_d``: this step's destination weight;
+        ``last``: the previous step's command (the vehicle's axis when ``state`` has no
+        velocity)."""
         p = self._p
         mem = self.memory
         off = mem.offsets_from(x)
         d2 = np.einsum("md,md->m", off, off)
         reach = p.reach_horizon + p.reach_clearance
-        keep = ~mem.virtual & (d2 < reach * reach)
+        near = d2 < reach * reach
+        virtual = mem.virtual
+        sensed = near & ~virtual
         if p.confirm_hits > 1:
-            keep &= mem.counts >= p.confirm_hits
-        if not keep.any():
+            sensed &= mem.counts >= p.confirm_hits
+        if not sensed.any():
+            self._reach_prev = None
             return d
+        keep = sensed | (near & virtual)  # virtual points push, but need no clearance
         off, d2 = off[keep], d2[keep]
         w = self._weights(d2, off @ heading, off @ g)[0] * mem.gains[keep]
+        clearance = np.where(virtual[keep], 0.0, p.reach_clearance)
         U = np.vstack([self._reach_cands, d[None, :]])
-        h = self._body_axis(state, d)
-        paths = predicted_paths(h, U, p.reaction_distance, p.reach_horizon, p.reach_delay)
+        h = self._body_axis(state, last if last is not None else d)
+        paths = predicted_paths(h, U, p.reaction_distance, p.reach_horizon, p.reach_delay,
+                                path_samples(p.reach_horizon))
         cost = path_costs(
             paths, U, off, x, self.destination, goal_weight=w_d, w_d=p.w_d,
             min_distance=p.min_distance, weight=w,
-            body_radius=p.body_radius, clearance=p.reach_clearance, barrier=p.reach_barrier,
+            body_radius=p.body_radius, clearance=clearance, barrier=p.reach_barrier,
             inertia=p.reach_inertia, vertical_cost=p.reach_vertical_cost,
-            previous=self._reach_prev, field=d,
+            previous=self._reach_prev, field=d, heading=h,
         )
         choice = U[int(np.argmin(cost))].copy()
         self._reach_prev = choice
+        self._last = choice
         return choice
 
     # -- extensions for clutter (see the class docstring) --------------------------------

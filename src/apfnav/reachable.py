@@ -11,12 +11,13 @@ commands the best:
   then on an arc of radius ``radius`` in the plane of the heading and the candidate, until
   it points along the candidate, then straight, for ``horizon`` metres in all
   (:func:`predicted_paths`);
-* its cost (:func:`path_costs`), in metres of progress (``w_d`` times metres): eq. 2,
-  ``-W / |p - destination|`` with this step's destination weight ``W`` (far from the
-  destination, one metre nearer is worth ``w_d``), at the path's point ``p`` nearest the
-  destination (its end, unless the path passes the destination), plus
-  eq. 1 (``w / (s - body_radius)``) at the path's closest approach ``s`` to each stored
-  coordinate, plus ``barrier`` times the squared shortfall of ``s`` from ``clearance``,
+* its cost (:func:`path_costs`), in units of ``w_d`` x m ("metres of progress": far from
+  the destination, beyond ``near_goal_distance`` with ``adapt_goal_weight``, one metre
+  nearer lowers eq. 2 by about ``w_d``; nearer the destination eq. 2 weighs more): eq. 2,
+  ``-W / |p - destination|`` with this step's destination weight ``W``, at the path's
+  point ``p`` nearest the destination, plus eq. 1 (``w / max(s - body_radius, 0.1 m)``)
+  at the path's closest approach ``s`` to each stored coordinate, plus ``barrier`` times
+  the squared shortfall of ``s`` from ``clearance``,
   plus ``inertia`` metres for a full reversal of the last choice and ``vertical_cost``
   metres per unit of difference between the candidate's vertical component and the
   field's (3D: a change of depth the field does not ask for costs time and energy; the
@@ -24,7 +25,10 @@ commands the best:
 
 Candidates (:func:`candidate_directions`): ``headings`` azimuths in the horizontal plane
 (2D: the plane), in 3D at each of the elevations :data:`ELEVATIONS_DEG`, plus the field's
-own direction. World frame, z up, metres; angles in radians in code.
+own direction (which may be steeper). World frame, z up, metres; angles in radians in code.
+
+The model is kinematic: one turning radius in every plane (the vertical too), a straight
+lag, constant speed; no inertia, fin or pitch limits beyond the candidates' elevations.
 """
 
 from __future__ import annotations
@@ -33,13 +37,25 @@ import math
 
 import numpy as np
 
-__all__ = ["ELEVATIONS_DEG", "PATH_SAMPLES", "candidate_directions", "predicted_paths",
-           "path_costs"]
+__all__ = ["ELEVATIONS_DEG", "MAX_SPACING", "PATH_SAMPLES", "TIE_BREAK",
+           "candidate_directions", "path_costs", "path_samples", "predicted_paths"]
 
 ELEVATIONS_DEG = (-20.0, -10.0, 0.0, 10.0, 20.0)
 """Elevations of the 3D candidate directions, deg (within a torpedo AUV's pitch limits)."""
 PATH_SAMPLES = 30
-"""Points sampled along each predicted path (evenly in arc length, the start excluded)."""
+"""Fewest points sampled along each predicted path (evenly in arc length, the start
+excluded); a path longer than ``PATH_SAMPLES * MAX_SPACING`` gets more."""
+MAX_SPACING = 1.0
+"""Largest distance between the points sampled along a path, m."""
+TIE_BREAK = 1e-6
+"""Cost (``w_d`` x m) per radian of turn from the heading: of candidates whose paths are
+the same (beyond the largest turn the horizon allows), the least turn wins."""
+
+
+def path_samples(horizon: float) -> int:
+    """Points to sample along a path of ``horizon`` metres: at least
+    :data:`PATH_SAMPLES`, at most :data:`MAX_SPACING` apart."""
+    return max(PATH_SAMPLES, math.ceil(horizon / MAX_SPACING))
 
 
 def candidate_directions(dimension: int, headings: int) -> np.ndarray:
@@ -105,9 +121,11 @@ def predicted_paths(heading: np.ndarray, directions: np.ndarray, radius: float,
 def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
                position: np.ndarray, destination: np.ndarray, *, goal_weight: float,
                w_d: float, min_distance: float,
-               weight: float | np.ndarray, body_radius: float, clearance: float, barrier: float,
-               inertia: float, vertical_cost: float, previous: np.ndarray | None,
-               field: np.ndarray | None = None) -> np.ndarray:
+               weight: float | np.ndarray, body_radius: float,
+               clearance: float | np.ndarray, barrier: float, inertia: float,
+               vertical_cost: float, previous: np.ndarray | None,
+               field: np.ndarray | None = None,
+               heading: np.ndarray | None = None) -> np.ndarray:
     """(K,) cost of each predicted path, in ``w_d`` x metres (module docstring).
 
     Args:
@@ -121,15 +139,17 @@ def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
         weight: eq. 1 weight of the coordinates, one for all or (M,), m^2 x w_d.
         body_radius: hull radius, m; eq. 1 is taken on ``s - body_radius`` (floored at
             0.1 m).
-        clearance: closest approach wanted to a coordinate, m (lowered, per coordinate, to
-            its present distance: a coordinate already closer is not held against every
-            path).
+        clearance: closest approach wanted to the coordinates, one for all or (M,), m
+            (0: none; lowered, per coordinate, to its present distance: a coordinate
+            already closer is not held against every path).
         barrier: cost per m^2 of shortfall from ``clearance``, in metres of progress.
         inertia: metres of progress a full reversal of ``previous`` costs.
         vertical_cost: metres of progress per unit of difference between the candidate's
             vertical component and ``field``'s (3D).
         previous: (D,) the last chosen direction, or None.
         field: (D,) unit direction of the field (eq. 4); None: horizontal.
+        heading: (D,) unit heading the paths start along; given, each candidate also
+            costs :data:`TIE_BREAK` per radian of turn from it.
     """
     K, S, D = paths.shape
     rel = paths + (position - destination)  # (K, S, D) path points from the destination
@@ -152,4 +172,6 @@ def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
     if D == 3 and vertical_cost > 0.0:
         dz = directions[:, 2] - (0.0 if field is None else float(field[2]))
         cost = cost + (vertical_cost * w_d) * np.abs(dz)
+    if heading is not None:
+        cost = cost + (TIE_BREAK * w_d) * np.arccos(np.clip(directions @ heading, -1.0, 1.0))
     return cost
