@@ -118,6 +118,15 @@ def test_inertia_and_vertical_cost():
     assert climb[2] == pytest.approx(base[2] + 9.0) and climb[0] == pytest.approx(base[0])
 
 
+def moving_state(velocity):
+    class State:  # a vehicle state: only its world-frame velocity is read
+        pass
+
+    st = State()
+    st.velocity = np.asarray(velocity, dtype=float)
+    return st
+
+
 def reachable_config(**kw):
     return ControllerConfig(sensor_range=30.0, reaction_distance=20.0, w_o=0.3,
                             descent="reachable", body_radius=0.5, **kw)
@@ -128,19 +137,16 @@ def test_controller_turns_before_a_wall_the_gradient_meets_head_on():
     goal = np.array([200.0, 0.0, -40.0])
     x = np.array([0.0, 0.0, -40.0])
     wall = np.array([[25.0, y, -40.0] for y in np.linspace(-1.0, 1.0, 3)])
-
-    class Moving:  # a vehicle state: moving along +x at 1.5 m/s
-        velocity = np.array([1.5, 0.0, 0.0])
-
+    along_x = moving_state([1.5, 0.0, 0.0])
     grad = AvoidanceController(reachable_config().with_overrides(descent="gradient"), goal)
     reach = AvoidanceController(reachable_config(), goal)
-    d_grad = grad.step(x, wall, 0.0, Moving()).direction
-    d_reach = reach.step(x, wall, 0.0, Moving()).direction
+    d_grad = grad.step(x, wall, 0.0, along_x).direction
+    d_reach = reach.step(x, wall, 0.0, along_x).direction
     assert abs(d_grad[1]) < 0.05  # head-on: the field still points nearly straight on
     assert abs(d_reach[1]) > 0.15  # the reachable descent turns now, 25 m out
     # the same input gives the same choice
     again = AvoidanceController(reachable_config(), goal)
-    np.testing.assert_array_equal(again.step(x, wall, 0.0, Moving()).direction, d_reach)
+    np.testing.assert_array_equal(again.step(x, wall, 0.0, along_x).direction, d_reach)
 
 
 @pytest.mark.usefixtures("kernel_backend")
@@ -161,15 +167,6 @@ def test_controller_uses_the_field_when_nothing_is_in_reach(monkeypatch):
         b = reach.step(np.zeros(2), far, t).direction
         np.testing.assert_allclose(a, b)
     assert len(reach.memory) == 1 and reach._reach_prev is None
-
-
-def moving_state(velocity):
-    class State:  # a vehicle state: only its world-frame velocity is read
-        pass
-
-    st = State()
-    st.velocity = np.asarray(velocity, dtype=float)
-    return st
 
 
 def test_the_choice_is_what_is_commanded_next_and_is_forgotten_when_clear():
