@@ -244,10 +244,10 @@ def finish_out_dir(out: Path, files: Sequence[Any], command: str,
     in the results, say); other files only a one-line note with their number. With
     ``echo``, ``wrote <manifest>`` is printed first.
     """
-    from apfnav.io import leftover_files, read_manifest, to_jsonable, write_manifest
+    from apfnav.io import leftover_files, read_manifest, write_manifest
 
     previous = read_manifest(out)
-    manifest = write_manifest(out, files, command=command, options=to_jsonable(options or {}))
+    manifest = write_manifest(out, files, command=command, options=options)
     if echo:
         print(f"wrote {manifest}", file=sys.stderr)
     stale, others = leftover_files(out, files, previous)

@@ -342,7 +342,12 @@ class AvoidanceController(_Base):
         self._look = p.descent == "lookahead"
         self._reachable = p.descent == "reachable"
         if self._reachable:
-            self._reach_cands = candidate_directions(self.dimension, p.reach_headings)
+            # the fixed candidates, and a last row for this step's field direction
+            cands = candidate_directions(self.dimension, p.reach_headings)
+            self._reach_cands = np.vstack([cands, np.zeros((1, self.dimension))])
+            self._reach_samples = path_samples(p.reach_horizon)
+            reach = p.reach_horizon + p.reach_clearance  # m: what the paths can come near
+            self._reach2 = reach * reach
         if self._look:
             if self.dimension != 2:
                 raise ConfigError(f"descent: 'lookahead' is 2D only, the destination is "
@@ -484,8 +489,7 @@ class AvoidanceController(_Base):
         mem = self.memory
         off = mem.offsets_from(x)
         d2 = np.einsum("md,md->m", off, off)
-        reach = p.reach_horizon + p.reach_clearance
-        near = d2 < reach * reach
+        near = d2 < self._reach2
         virtual = mem.virtual
         sensed = near & ~virtual
         if p.confirm_hits > 1:
@@ -497,10 +501,11 @@ class AvoidanceController(_Base):
         off, d2 = off[keep], d2[keep]
         w = self._weights(d2, off @ heading, off @ g)[0] * mem.gains[keep]
         clearance = np.where(virtual[keep], 0.0, p.reach_clearance)
-        U = np.vstack([self._reach_cands, d[None, :]])
+        U = self._reach_cands
+        U[-1] = d
         h = self._body_axis(state, last if last is not None else d)
         paths = predicted_paths(h, U, p.reaction_distance, p.reach_horizon, p.reach_delay,
-                                path_samples(p.reach_horizon))
+                                self._reach_samples)
         cost = path_costs(
             paths, U, off, x, self.destination, goal_weight=w_d, w_d=p.w_d,
             min_distance=p.min_distance, weight=w,

@@ -2,7 +2,7 @@
 
 At the memory sizes of a vehicle (tens of stored coordinates) a numpy step costs what its
 ~50 numpy calls cost, not their arithmetic. With `numba <https://numba.pydata.org>`_
-installed, two loops replace them:
+installed, three loops replace them:
 
 - :func:`merge`: the merge of :meth:`apfnav.memory.ObstacleMemory.add` (nearest entry of
   each detection, running mean, merge count, time last seen);
@@ -78,7 +78,8 @@ def set_enabled(on: bool | None) -> None:
     _state["on"] = bool(on)
 
 
-def _compiled() -> tuple[Any, Any]:
+def _compiled() -> tuple[Any, Any, Any]:
+    """The compiled (merge, field_pass, insert_full), compiled once per process."""
     if "kernels" not in _state:
         from numba import njit
 

@@ -41,14 +41,6 @@ __all__ = ["ObstacleMemory", "MAX_MERGE_COUNT"]
 MAX_MERGE_COUNT = 16
 """Cap on the mass of an entry in its running mean: a new hit always moves it by >= 1/17."""
 
-_ARANGE = np.arange(64)
-
-
-def _arange(k: int) -> np.ndarray:
-    """``np.arange(k)``, from a cache for the usual small k."""
-    return _ARANGE[:k] if k <= 64 else np.arange(k)
-
-
 class ObstacleMemory:
     """Fixed-capacity, array-backed list of stored obstacle coordinates.
 
@@ -189,7 +181,7 @@ class ObstacleMemory:
             diff = detections[:, None, :] - rec[None, :, :D]
             d2 = np.einsum("nmd,nmd->nm", diff, diff)
             nearest = d2.argmin(axis=1)
-            merged = d2[_arange(k), nearest] < self._merge2
+            merged = d2[np.arange(k), nearest] < self._merge2
             hits = np.count_nonzero(merged)
             if hits:
                 every = hits == k

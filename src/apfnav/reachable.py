@@ -37,6 +37,8 @@ import math
 
 import numpy as np
 
+from apfnav.deadlock import perpendicular_basis
+
 __all__ = ["ELEVATIONS_DEG", "MAX_SPACING", "PATH_SAMPLES", "TIE_BREAK",
            "candidate_directions", "path_costs", "path_samples", "predicted_paths"]
 
@@ -70,19 +72,6 @@ def candidate_directions(dimension: int, headings: int) -> np.ndarray:
     return np.column_stack([np.cos(E) * np.cos(A), np.cos(E) * np.sin(A), np.sin(E)])
 
 
-def _perpendicular(h: np.ndarray) -> np.ndarray:
-    """A unit vector perpendicular to the unit ``h``: left of it in the horizontal plane,
-    or +y for a vertical ``h``."""
-    left = np.zeros_like(h)
-    left[0], left[1] = -h[1], h[0]
-    n = math.sqrt(float(left @ left))
-    if n > 1e-9:
-        return left / n
-    left[:] = 0.0
-    left[1] = 1.0
-    return left
-
-
 def predicted_paths(heading: np.ndarray, directions: np.ndarray, radius: float,
                     horizon: float, delay: float = 0.0,
                     samples: int = PATH_SAMPLES) -> np.ndarray:
@@ -96,7 +85,8 @@ def predicted_paths(heading: np.ndarray, directions: np.ndarray, radius: float,
         delay: straight run along ``heading`` before the turn starts, m (>= 0).
         samples: points per path, at ``horizon / samples`` spacing (the start excluded).
 
-    A candidate straight behind turns to the left (:func:`_perpendicular`).
+    A candidate straight behind turns to the left of the heading (the first vector of
+    :func:`apfnav.deadlock.perpendicular_basis`: horizontal, or +y for a vertical heading).
     """
     h = heading
     cth = np.clip(directions @ h, -1.0, 1.0)
@@ -105,7 +95,7 @@ def predicted_paths(heading: np.ndarray, directions: np.ndarray, radius: float,
     n = np.sqrt(np.einsum("kd,kd->k", e2, e2))
     turn = n > 1e-9
     e2[turn] /= n[turn, None]
-    e2[~turn] = _perpendicular(h)
+    e2[~turn] = perpendicular_basis(h)[0]
     s_all = np.arange(1, samples + 1) * (horizon / samples)  # (S,) arc length
     s = np.maximum(s_all - delay, 0.0)[None, :]  # (1, S) arc length after the delay
     phi = np.minimum(s / radius, theta[:, None])  # (K, S) angle turned so far

@@ -296,7 +296,8 @@ _COMMON_3D: dict[str, Param] = {
     "sensor": Param(
         "beams",
         'sonar: "beams", the paper\'s three beams (from vertical-3d); "fls", a '
-        "forward-looking multibeam sonar (FLS_BEAMS) plus the paper's two oblique beams",
+        "forward-looking multibeam sonar (FLS_AZIMUTHS_DEG x FLS_ELEVATIONS_DEG) plus the "
+        "paper's two oblique beams",
         kind=str,
         choices=("beams", "fls"),
     ),

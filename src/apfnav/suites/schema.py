@@ -505,6 +505,12 @@ def _load_entry(key: str, value: str, base_dir: Path | None) -> Any:
         raise _EntryError(" | ".join(str(exc).splitlines())) from None
 
 
+def _runs_on(controller: str, dimension: int) -> bool:
+    """Whether ``controller`` can run a scenario of ``dimension`` (sequential operation
+    moves up and down: 3D only)."""
+    return controller != "sequential" or dimension == 3
+
+
 def _cannot_run(name: str) -> str:
     return f"{name!r} cannot run any scenario of this suite (it needs a 3D scenario)"
 
@@ -539,10 +545,11 @@ def _source_problems(data: Any, base_dir: Path | None) -> list[Problem]:
             problems.append((f"scenarios[{i}].{key}", str(exc)))
             known = False
     controllers = data.get("controllers")
-    if known and dims and 3 not in dims and isinstance(controllers, list):
+    if known and dims and isinstance(controllers, list):
         for j, c in enumerate(controllers):
-            if isinstance(c, dict) and c.get("name") == "sequential":
-                problems.append((f"controllers[{j}].name", _cannot_run("sequential")))
+            name = c.get("name") if isinstance(c, dict) else None
+            if isinstance(name, str) and not any(_runs_on(name, d) for d in dims):
+                problems.append((f"controllers[{j}].name", _cannot_run(name)))
     return problems
 
 
@@ -682,7 +689,7 @@ class Suite:
                     dim, n = load_scenario(path).dimension, 1
                 except ScenarioError:
                     return len(self.runs())  # raises the error naming the entry
-            ctrls = sum(1 for c in self.spec.controllers if c.name != "sequential" or dim == 3)
+            ctrls = sum(1 for c in self.spec.controllers if _runs_on(c.name, dim))
             total += n * ctrls * len(seeds)
         return total
 
@@ -710,7 +717,7 @@ class Suite:
                 math.dist(scenario.start_position.tolist(), scenario.goal_position.tolist())
             )
             for j, (c, kwargs, ch) in enumerate(controllers):
-                if c.name == "sequential" and scenario.dimension != 3:
+                if not _runs_on(c.name, scenario.dimension):
                     continue
                 used[j] += 1
                 for seed in seeds:
