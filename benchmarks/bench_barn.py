@@ -19,8 +19,8 @@ import timeit
 import numpy as np
 
 import apfnav
-from apfnav.benchmarks import barn
-from apfnav.benchmarks.barn import CONTROLLER_PRESETS, barn_scenario
+from apfnav.experiments.benchmarks import barn
+from apfnav.experiments.benchmarks.barn import CONTROLLER_PRESETS, barn_scenario
 from apfnav.sim.simulate import make_controller, make_sensor, make_vehicle
 
 

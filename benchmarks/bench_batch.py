@@ -22,10 +22,10 @@ import time
 from pathlib import Path
 from types import SimpleNamespace
 
-from apfnav.batch import run_batch
 from apfnav.errors import SuiteError
-from apfnav.metrics import METRIC_KEYS
-from apfnav.suites import load_suite
+from apfnav.experiments.batch import run_batch
+from apfnav.experiments.suites import load_suite
+from apfnav.sim.metrics import METRIC_KEYS
 
 
 def _metrics(db: Path) -> list[tuple]:

@@ -17,7 +17,7 @@ mode as a moving vehicle would:
   in a deadlock (by the 10 s progress window at 8 and 512 points, by the sign-alternation
   check within a few steps at 64) and most steps run in Figure 3's escape, the stored
   coordinates pinned;
-- ``reach``: ``steady`` with ``descent = "reachable"`` (``apfnav.reachable``: 36 x 5
+- ``reach``: ``steady`` with ``descent = "reachable"`` (``apfnav.control.descent.reachable``: 36 x 5
   predicted paths in 3D, 36 in 2D, scored against the stored coordinates within 34 m,
   here most of them);
 - ``reach65``: ``reach`` with the forward-looking-sonar set of the README
@@ -28,7 +28,7 @@ mode as a moving vehicle would:
 Merge, forget, weights, gradient and the deadlock monitor run in all of them. The last
 column is the share of steps in ``track`` mode. Each row is measured with the numpy code
 and, when numba is installed (``pip install "apfnav[fast]"``), with the compiled kernels
-of ``apfnav.jit``.
+of ``apfnav.control.jit``.
 """
 
 from __future__ import annotations
@@ -39,7 +39,8 @@ import time
 
 import numpy as np
 
-from apfnav import AvoidanceController, ControllerConfig, PlainPotential, jit
+from apfnav import AvoidanceController, ControllerConfig, PlainPotential
+from apfnav.control import jit
 
 
 def bench(dim: int, size: int, repeat: int, cls=AvoidanceController,

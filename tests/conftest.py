@@ -2,12 +2,12 @@
 
 import pytest
 
-from apfnav import jit
+from apfnav.control import jit
 
 
 @pytest.fixture(params=["numpy", "jit"])
 def kernel_backend(request):
-    """Run a test with the numpy code and with the compiled kernels (apfnav.jit)."""
+    """Run a test with the numpy code and with the compiled kernels (apfnav.control.jit)."""
     if request.param == "jit":
         pytest.importorskip("numba")
     jit.set_enabled(request.param == "jit")

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from apfnav.config import ControllerConfig
-from apfnav.controller import AvoidanceController, Command, PlainPotential
+from apfnav.control.config import ControllerConfig
+from apfnav.control.controller import AvoidanceController, Command, PlainPotential
 from apfnav.errors import ApfnavError, ConfigError, InputError, ScenarioError
 
 __version__ = "0.1.0"

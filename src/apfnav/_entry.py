@@ -8,9 +8,9 @@ __all__ = ["main"]
 
 
 def main() -> int:
-    """Run :func:`apfnav.cli.main`, or say which extra to install (exit 2)."""
+    """Run :func:`apfnav.cli.main.main`, or say which extra to install (exit 2)."""
     try:
-        from apfnav.cli import main as cli_main
+        from apfnav.cli.main import main as cli_main
     except ImportError as exc:
         missing = getattr(exc, "name", None) or str(exc)
         print(f"error: the command needs the 'cli' extra ({missing} is not "

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 import apfnav
+from apfnav.experiments.reproduce import result_row
 from apfnav.plots.bars import plot_bars
-from apfnav.reproduce import result_row
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

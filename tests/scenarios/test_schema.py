@@ -522,7 +522,7 @@ def test_polygon_may_repeat_its_first_vertex():
 
 
 def test_controller_overrides_are_validated_against_controller_config():
-    config = pytest.importorskip("apfnav.controller").ControllerConfig
+    config = pytest.importorskip("apfnav.control.controller").ControllerConfig
     scenario = Scenario.from_dict(updated(base(), {"controller": {"w_o": 0.1, "capacity": 32}}))
     assert scenario.controller_overrides() == {"w_o": 0.1, "capacity": 32}
     built = scenario.controller_config()
@@ -531,7 +531,7 @@ def test_controller_overrides_are_validated_against_controller_config():
 
 
 def test_unknown_controller_key_lists_the_valid_ones():
-    config = pytest.importorskip("apfnav.controller").ControllerConfig
+    config = pytest.importorskip("apfnav.control.controller").ControllerConfig
     _, problems = problems_of(updated(base(), {"controller": {"w_oo": 0.1}}))
     msg = problems["controller.w_oo"]
     assert "did you mean 'w_o'" in msg
@@ -540,7 +540,7 @@ def test_unknown_controller_key_lists_the_valid_ones():
 
 
 def test_bad_controller_value_carries_the_config_error():
-    pytest.importorskip("apfnav.controller")
+    pytest.importorskip("apfnav.control.controller")
     err, problems = problems_of(updated(base(), {"controller": {"w_o": -1, "capacity": 0}}))
     assert "controller.w_o" in problems and "controller.capacity" in problems
     assert "expected" in problems["controller.w_o"]

@@ -5,8 +5,8 @@ import pytest
 
 import apfnav
 from apfnav.errors import ConfigError
-from apfnav.metrics import METRIC_KEYS
 from apfnav.scenarios import parse_scenario
+from apfnav.sim.metrics import METRIC_KEYS
 
 FREE_2D = """
 name = "free"

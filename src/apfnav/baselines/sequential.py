@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from apfnav.controller import Command, _as_detections, _as_vector
+from apfnav.control.controller import Command, _as_detections, _as_vector
 from apfnav.errors import ConfigError, InputError, unknown_names
 
 __all__ = ["SequentialConfig", "SequentialOperation", "PHASES"]

@@ -2,7 +2,7 @@
 
 Rows are plain mappings (one per run) with ``scenario``, ``controller``, ``success``,
 ``outcome`` and the metric, e.g. the rows of ``results.csv``; see
-:func:`apfnav.reproduce.result_row`. Bars are grouped by scenario, one colour per
+:func:`apfnav.experiments.reproduce.result_row`. Bars are grouped by scenario, one colour per
 controller (sequential red, potential blue). A run that did not arrive gets a hatched bar
 (its value up to the end of the run) or, when the metric has no value (no arrival time),
 an empty slot saying why. When the potential method and a baseline both arrived, the

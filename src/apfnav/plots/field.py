@@ -9,9 +9,9 @@ robot has stored):
   horizontal slice ``z = start z`` and the outlines are the obstacles' cross-sections
   there (a seabed below the slice does not appear).
 - Constant weights, eq. 3 exactly: the controller's nominal weight of one stored
-  coordinate (``W`` of :mod:`apfnav.weights`, before its position-dependent factors) and
+  coordinate (``W`` of :mod:`apfnav.control.weights`, before its position-dependent factors) and
   the destination weight ``w_d * r_d0^2`` at the start distance ``r_d0`` (see
-  :func:`apfnav.weights.goal_weight`), from the scenario's ``ControllerConfig``; the
+  :func:`apfnav.control.weights.goal_weight`), from the scenario's ``ControllerConfig``; the
   plain potential uses these same weights.
 - Colours: P of eq. 3 on a symmetric-log scale (it diverges at every coordinate and at
   the goal), with contour lines; arrows: ``-grad P`` of eq. 4, normalised (the moving
@@ -126,8 +126,8 @@ def field_setup(scenario: Any) -> dict[str, float]:
     :class:`~apfnav.AvoidanceController` (before its position-dependent factors), ``w_d``
     the destination weight at the start distance.
     """
+    from apfnav.control.weights import goal_weight
     from apfnav.sim.simulate import make_controller
-    from apfnav.weights import goal_weight
 
     ctrl = make_controller("potential", scenario)
     cfg = ctrl.config.resolved()
@@ -147,7 +147,7 @@ def field_setup(scenario: Any) -> dict[str, float]:
 def _equilibrium(start: np.ndarray, goal: np.ndarray, obs: np.ndarray, setup: dict,
                  world: Any, z: float | None) -> np.ndarray | None:
     """First point on the start-goal segment where -grad P stops pointing goal-ward."""
-    from apfnav.field import gradient
+    from apfnav.control.field import gradient
 
     s, g = start[:2], goal[:2]
     u = g - s
@@ -191,7 +191,7 @@ def plot_field(scenario: Any, path: Any = None, *, result: Any = None,
     """
     from matplotlib import colors
 
-    from apfnav.field import gradient, potential
+    from apfnav.control.field import gradient, potential
     from apfnav.plots.paths import _draw_endpoints, _draw_run
     from apfnav.scenarios import Scenario, load_scenario
 

@@ -917,7 +917,7 @@ def _dims_text(dims: frozenset[int]) -> str:
 
 #: section → (modules to try in order, class name)
 _OVERRIDE_TARGETS = {
-    "controller": (("apfnav.controller", "apfnav.config"), "ControllerConfig"),
+    "controller": (("apfnav.control.controller", "apfnav.control.config"), "ControllerConfig"),
     "sequential": (("apfnav.baselines.sequential",), "SequentialConfig"),
 }
 

@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 
 from apfnav.baselines.sequential import SequentialConfig, SequentialOperation
-from apfnav.config import ControllerConfig
-from apfnav.controller import AvoidanceController, PlainPotential
+from apfnav.control.config import ControllerConfig
+from apfnav.control.controller import AvoidanceController, PlainPotential
 from apfnav.errors import ConfigError
-from apfnav.metrics import compute_metrics
+from apfnav.sim.metrics import compute_metrics
 from apfnav.sim.trajectory import Trajectory, TrajectoryRecorder
 
 __all__ = ["CONTROLLERS", "SimResult", "simulate", "make_controller", "make_vehicle",
@@ -44,7 +44,7 @@ class SimResult:
         controller: controller name.
         seed: the seed.
         outcome: ``"arrived"``, ``"collided"`` or ``"timeout"`` (truncated by duration).
-        metrics: see :mod:`apfnav.metrics`.
+        metrics: see :mod:`apfnav.sim.metrics`.
         trajectory: the recorded :class:`~apfnav.sim.trajectory.Trajectory`.
         world: the :class:`~apfnav.sim.world.World` the run took place in.
         wall_s: wall-clock seconds the run took.

@@ -2,7 +2,7 @@
 
 Recording is kept apart from dynamics and plotting: the simulation loop appends to a
 :class:`TrajectoryRecorder`, which freezes into a :class:`Trajectory`. Metrics
-(:mod:`apfnav.metrics`) and plots read a ``Trajectory`` only; nothing recomputes the run.
+(:mod:`apfnav.sim.metrics`) and plots read a ``Trajectory`` only; nothing recomputes the run.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ class Trajectory:
         speed: (K,) forward speed, m/s.
         actuators: (K, A) actuator positions, units per ``actuator_names``.
         actuator_names: names of the A actuator columns.
-        energy_weights: (A,) weights of the energy index (see :mod:`apfnav.metrics`).
+        energy_weights: (A,) weights of the energy index (see :mod:`apfnav.sim.metrics`).
         mode: (K,) controller mode in force at each row.
         w_d: (K,) destination weight in force (NaN where the controller has none).
         memory_size: (K,) stored obstacle coordinates after the latest control step.

@@ -1,0 +1,1 @@
+"""The `apfnav` command line."""

@@ -1,0 +1,320 @@
+"""Controller configuration: one frozen, validated dataclass.
+
+Lengths are metres, times seconds. Length parameters left at ``None`` are derived from
+``sensor_range`` (the vehicle's detection range: the paper's conclusion names the sensor's
+detection range as what a weighting design must consider), so one parameter set scales
+from a 10 m 2D test to a 30 m sonar. :meth:`ControllerConfig.resolved` gives the values in
+force.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+from apfnav.errors import ConfigError, unknown_names
+
+__all__ = ["CHOICES", "ControllerConfig", "ResolvedConfig", "DERIVED_FROM_SENSOR_RANGE"]
+
+DERIVED_FROM_SENSOR_RANGE: dict[str, float] = {
+    "reaction_distance": 0.1,
+    "merge_distance": 0.05,
+    "forget_distance": 0.5,
+    "influence_distance": 1.5,
+    "path_halfwidth": 0.5,
+    "approach_distance": 0.5,
+    "near_goal_distance": 0.25,
+    "min_progress": 0.05,
+    "escape_distance": 0.5,
+    "pin_radius": 1.0,
+    "reach_horizon": 1.0,
+}
+"""Factor times ``sensor_range`` used for each length parameter left at ``None``."""
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Parameters of :class:`apfnav.AvoidanceController` (and :class:`apfnav.PlainPotential`).
+
+    Attributes:
+        sensor_range: detection range of the vehicle's sensor, m (> 0). Sets the scale of
+            every length left at ``None``.
+        reaction_distance: distance at which the vehicle must start reacting to an
+            obstacle ahead, m: a property of its dynamics (an ideal robot that stops at
+            once needs little; a torpedo AUV about its turning radius). Sets the scale of
+            the obstacle weight, and is the turning radius of ``descent = "reachable"``.
+            The simulator takes it from the vehicle model.
+        w_o: obstacle weight in units of ``reaction_distance^2`` (> 0): one stored
+            coordinate at ``sqrt(w_o / w_d) * reaction_distance`` balances the far-goal pull.
+        w_d: destination weight (> 0); with ``adapt_goal_weight`` it is the magnitude of
+            the attractive gradient beyond ``near_goal_distance``.
+        min_distance: softening radius of 1/r, m (> 0), see :mod:`apfnav.control.field`.
+        capacity: most obstacle coordinates stored (>= 1).
+        merge_distance: detections closer than this to a stored coordinate merge, m.
+        forget_distance: stored coordinates behind and farther than this are forgotten, m.
+        influence_distance: stored coordinates farther than this get weight 0, m.
+        path_halfwidth: coordinates this far off the line to the goal get half weight, m.
+        behind_factor: weight of a coordinate straight behind relative to straight ahead.
+        braking_factor: in track mode, of the obstacles' push that points against
+            "ahead" (it would brake or reverse the vehicle) only this fraction, in [0, 1],
+            is kept; the rest is turned sideways, towards the side the push already leans
+            to (left, then up, of "ahead" when it leans to none), keeping its magnitude.
+            1 is the paper's field. A vehicle that cannot stop (an AUV has a minimum
+            speed) avoids better with less: the push then steers it round the obstacle
+            instead of turning it back.
+        approach_gain: how much the weight rises when closing on a coordinate ahead (>= 0).
+        approach_distance: the rise starts inside this distance, m.
+        near_goal_distance: inside this distance of the goal eq. 2 applies unscaled, m.
+        adapt_goal_weight: schedule ``w_d`` with the goal distance (see
+            :mod:`apfnav.control.weights`); False uses ``w_d * sensor_range^2`` throughout.
+        deadlock_window: progress window of the deadlock detector, s (> 0).
+        progress_ratio: a window with less progress than this fraction of the path
+            travelled is a deadlock (in [0, 1)).
+        min_progress: a window with less travel and less progress than this is a
+            deadlock (a stopped vehicle), m.
+        alternation_steps: consecutive sign flips of the goal-ward command component that
+            count as a deadlock (>= 0; 0 disables).
+        escape_goal_factor: ``w_d`` is multiplied by this during an escape (in [0, 1)).
+        escape_distance: an escape ends this far from where it began, m; it grows by
+            ``escape_growth`` for each further escape in a row.
+        escape_duration: an escape ends after this long at most, s.
+        escape_bias: weight of the symmetry-breaking side vector during an escape (>= 0).
+        escape_growth: growth factor of ``escape_distance`` per repeated escape (>= 1).
+        pin_radius: stored coordinates within this distance are pinned on escape, m.
+        confirm_hits: a stored coordinate takes part in the field (and blocks the free
+            way of the clutter extensions) once it has absorbed this many detections,
+            integer in [1, 16]. 1 (the paper): every return counts at once. 2 or 3: a
+            false echo (a fish, bubbles), seen once and never again at that place, adds
+            nothing, at the price of reacting one or two sensor scans later to a real
+            obstacle. An unconfirmed entry adds no push, does not block the free way and
+            does not let a deadlock start an escape, but it is stored like any other
+            (it takes a slot under the capacity rule, can be pinned, and a detection
+            merging into it moves it). :class:`~apfnav.PlainPotential` ignores it.
+        virtual_obstacle_gain: weight multiplier of the virtual obstacle stored at the
+            deadlock position (>= 0; 0 stores none).
+        escape_scale: what the escape's side vector is weighed against (see
+            :func:`apfnav.control.controller.escape_direction`): ``"goal"`` (default), the
+            destination's full pull, so the obstacles' push keeps priority near them;
+            ``"unit"`` (apfnav 0.1), the field's direction, which lets the side bias drive
+            the vehicle into an obstacle beside it (a wall of a corridor or a trap).
+        escape_weights: obstacle weights during an escape: ``"goal"``, "ahead" and the
+            path are the destination's direction, as when the escape began (what the
+            escape runs into, on the far side from the destination, counts little);
+            ``"both"``, the larger of that weight and the weight with the direction of
+            motion as "ahead" and as the path.
+
+    Extensions for cluttered 2D worlds (see :class:`apfnav.AvoidanceController`; the
+    defaults keep the paper's logic; :class:`apfnav.PlainPotential` ignores them):
+
+    Attributes:
+        repulsion_law: ``"inverse"``: eq. 1 on the centre distance (the paper);
+            ``"clearance"``: ``(1/s - 1/s_0)^2 / 2`` on the hull clearance ``s = r -
+            body_radius``, 0 beyond ``s_0 = influence_distance - body_radius`` (see
+            :func:`apfnav.control.field.clearance_potential`).
+        body_radius: radius of the vehicle's hull, m (>= 0): used by the clearance law,
+            the lookahead's free way and the speed control.
+        descent: ``"gradient"``: the direction of ``-grad P`` (eq. 4, the paper);
+            ``"lookahead"`` (2D only): the free direction whose step ends at the lowest
+            potential; ``"reachable"`` (2D and 3D, for a vehicle with a turning radius):
+            the direction whose predicted path (an arc of radius ``reaction_distance``)
+            scores best on the potential, see :mod:`apfnav.control.descent.reachable`.
+        lookahead: step of the lookahead descent, m (> 0).
+        lookahead_directions: candidate directions of the lookahead descent (>= 4).
+        lookahead_inertia: metres of progress a full reversal of the last direction must
+            be worth to the lookahead descent (>= 0).
+        memory_relevance: ``"goal"``: a full memory drops entries behind the vehicle (on
+            the far side from the destination) first, then the farthest (the paper's
+            list); ``"distance"``: the farthest first.
+        speed_clearance: free distance ahead for full speed, m (>= 0; 0: no speed
+            control, every command at full speed as in the paper).
+        slow_clearance: hull clearance to the nearest coordinate in front for full
+            speed, m (>= 0; 0: not used).
+        speed_margin: added to ``body_radius`` for the free-way corridor, m (>= 0).
+        min_speed: smallest speed fraction commanded while the way is open, in (0, 1].
+
+    Reachable descent (``descent = "reachable"``, see :mod:`apfnav.control.descent.reachable`; the
+    turning radius is ``reaction_distance``, the hull radius ``body_radius``):
+
+    Attributes:
+        reach_horizon: length of each predicted path, m (> 0; default: ``sensor_range``).
+        reach_delay: straight run before the predicted turn starts, m (>= 0): the
+            autopilot's lag.
+        reach_clearance: closest approach wanted to a sensed coordinate, m (> 0).
+        reach_headings: candidate azimuths, integer in [4, 360] (in 3D at each of 5
+            elevations).
+        reach_inertia: cost of a full reversal of the last choice (>= 0).
+        reach_vertical_cost: cost per unit of difference between a candidate's vertical
+            component and the field's (>= 0, 3D).
+        reach_barrier: cost per m^2 of shortfall from ``reach_clearance`` (>= 0).
+        reach_carry_turn: the delay run of each predicted path follows the turn the vehicle
+            is in (measured from its axis at the last step, at most its turning radius)
+            instead of a straight line (true/false; default false).
+        reach_truncate: a path earns no progress towards the destination past its first
+            sample within ``body_radius`` + 1 m of a stored coordinate (true/false;
+            default false).
+
+    The costs are in units of ``w_d`` x m, "metres of progress" towards a far
+    destination (see :mod:`apfnav.control.descent.reachable`). The defaults of ``reach_delay`` and
+    ``reach_clearance`` (absolute metres, not scaled) and of the costs were set for the
+    REMUS 100 class AUV (30 m sonar, 20.8 m turning radius); a smaller vehicle needs
+    smaller ones.
+    """
+
+    sensor_range: float = 10.0
+    reaction_distance: float | None = None
+    w_o: float = 1.0
+    w_d: float = 1.0
+    min_distance: float = 0.01
+    capacity: int = 64
+    merge_distance: float | None = None
+    forget_distance: float | None = None
+    influence_distance: float | None = None
+    path_halfwidth: float | None = None
+    behind_factor: float = 0.25
+    braking_factor: float = 1.0
+    approach_gain: float = 1.0
+    approach_distance: float | None = None
+    near_goal_distance: float | None = None
+    adapt_goal_weight: bool = True
+    deadlock_window: float = 10.0
+    progress_ratio: float = 0.1
+    min_progress: float | None = None
+    alternation_steps: int = 4
+    escape_goal_factor: float = 0.1
+    escape_distance: float | None = None
+    escape_duration: float = 30.0
+    escape_bias: float = 1.0
+    escape_growth: float = 1.5
+    pin_radius: float | None = None
+    virtual_obstacle_gain: float = 2.0
+    confirm_hits: int = 1
+    escape_scale: str = "goal"
+    escape_weights: str = "goal"
+    repulsion_law: str = "inverse"
+    body_radius: float = 0.0
+    descent: str = "gradient"
+    lookahead: float = 0.5
+    lookahead_directions: int = 72
+    lookahead_inertia: float = 0.1
+    memory_relevance: str = "goal"
+    speed_clearance: float = 0.0
+    slow_clearance: float = 0.0
+    speed_margin: float = 0.05
+    min_speed: float = 0.02
+    reach_horizon: float | None = None
+    reach_delay: float = 3.0
+    reach_clearance: float = 4.0
+    reach_headings: int = 36
+    reach_inertia: float = 6.0
+    reach_vertical_cost: float = 9.0
+    reach_barrier: float = 10.0
+    reach_carry_turn: bool = False
+    reach_truncate: bool = False
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in CHOICES:
+                if not isinstance(value, str) or value not in CHOICES[f.name]:
+                    raise ConfigError(
+                        f"{f.name}: expected one of {', '.join(map(repr, CHOICES[f.name]))}, "
+                        f"got {value!r}"
+                    )
+                continue
+            if f.name in _BOOLEAN:
+                if not isinstance(value, bool):
+                    raise ConfigError(f"{f.name}: expected true or false, got {value!r}")
+                continue
+            if f.name in _INTEGER_LOW:
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise ConfigError(f"{f.name}: expected an integer, got {value!r}")
+                low = _INTEGER_LOW[f.name]
+                high = _INTEGER_HIGH.get(f.name)
+                if value < low or (high is not None and value > high):
+                    want = f">= {low}" if high is None else f"in [{low}, {high}]"
+                    raise ConfigError(f"{f.name}: expected an integer {want}, got {value!r}")
+                continue
+            if value is None and f.name in DERIVED_FROM_SENSOR_RANGE:
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ConfigError(f"{f.name}: expected a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ConfigError(f"{f.name}: expected a finite number, got {value!r}")
+            lo, lo_ok, hi, hi_ok = _RANGES.get(f.name, (0.0, False, math.inf, False))
+            if value < lo or (value == lo and not lo_ok) or value > hi or (
+                value == hi and not hi_ok
+            ):
+                lo_s = "[" if lo_ok else "("
+                hi_s = "]" if hi_ok else ")"
+                raise ConfigError(
+                    f"{f.name}: expected a value in {lo_s}{lo:g}, {hi:g}{hi_s}, got {value!r}"
+                )
+
+    def resolved(self) -> ResolvedConfig:
+        """All parameters with the derived lengths filled in (m)."""
+        values = asdict(self)
+        for name, factor in DERIVED_FROM_SENSOR_RANGE.items():
+            if values[name] is None:
+                values[name] = factor * self.sensor_range
+        return ResolvedConfig(**values)
+
+    def with_overrides(self, **overrides: Any) -> ControllerConfig:
+        """A copy with some fields replaced; unknown names raise :class:`ConfigError`."""
+        valid = [f.name for f in fields(self) if f.init]
+        unknown = [k for k in overrides if k not in valid]
+        if unknown:
+            raise ConfigError(unknown_names(unknown, valid, "controller parameter"))
+        return replace(self, **overrides)
+
+
+CHOICES: dict[str, tuple[str, ...]] = {
+    "escape_scale": ("goal", "unit"),
+    "escape_weights": ("goal", "both"),
+    "repulsion_law": ("inverse", "clearance"),
+    "descent": ("gradient", "lookahead", "reachable"),
+    "memory_relevance": ("goal", "distance"),
+}
+"""The string parameters and their allowed values (the first is the default)."""
+
+# true/false parameters
+_BOOLEAN = ("adapt_goal_weight", "reach_carry_turn", "reach_truncate")
+# integer parameters: smallest value
+_INTEGER_LOW = {"capacity": 1, "alternation_steps": 0, "lookahead_directions": 4,
+                "confirm_hits": 1, "reach_headings": 4}
+# integer parameters with a largest value (confirm_hits: the cap of an entry's merge
+# count, apfnav.control.memory.MAX_MERGE_COUNT, which a test keeps equal)
+_INTEGER_HIGH = {"confirm_hits": 16, "reach_headings": 360}
+
+# name: (low, low inclusive, high, high inclusive); default is (0, exclusive, inf, exclusive)
+_RANGES: dict[str, tuple[float, bool, float, bool]] = {
+    "body_radius": (0.0, True, math.inf, False),
+    "lookahead_inertia": (0.0, True, math.inf, False),
+    "reach_delay": (0.0, True, math.inf, False),
+    "reach_inertia": (0.0, True, math.inf, False),
+    "reach_vertical_cost": (0.0, True, math.inf, False),
+    "reach_barrier": (0.0, True, math.inf, False),
+    "speed_clearance": (0.0, True, math.inf, False),
+    "slow_clearance": (0.0, True, math.inf, False),
+    "speed_margin": (0.0, True, math.inf, False),
+    "min_speed": (0.0, False, 1.0, True),
+    "behind_factor": (0.0, True, 1.0, True),
+    "braking_factor": (0.0, True, 1.0, True),
+    "approach_gain": (0.0, True, math.inf, False),
+    "progress_ratio": (0.0, True, 1.0, False),
+    "escape_goal_factor": (0.0, True, 1.0, False),
+    "escape_bias": (0.0, True, math.inf, False),
+    "escape_growth": (1.0, True, math.inf, False),
+    "virtual_obstacle_gain": (0.0, True, math.inf, False),
+}
+
+
+@dataclass(frozen=True)
+class ResolvedConfig(ControllerConfig):
+    """A :class:`ControllerConfig` whose derived lengths are all filled in (floats, m)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in DERIVED_FROM_SENSOR_RANGE:
+            if getattr(self, name) is None:  # pragma: no cover - resolved() fills them
+                raise ConfigError(f"{name}: must be resolved")

@@ -1,0 +1,386 @@
+"""Compiled kernels for the controller's hot path (optional: ``pip install "apfnav[fast]"``).
+
+At the memory sizes of a vehicle (tens of stored coordinates) a numpy step costs what its
+~50 numpy calls cost, not their arithmetic. With `numba <https://numba.pydata.org>`_
+installed, four loops replace them:
+
+- :func:`merge`: the merge of :meth:`apfnav.control.memory.ObstacleMemory.add` (nearest entry of
+  each detection, running mean, merge count, time last seen);
+- :func:`insert_full`: the capacity rule of ``add`` when the list is full (rank, then
+  distance, stable);
+- :func:`field_pass`: the controller's per-step pass over the stored coordinates: the
+  forget rule of :meth:`~apfnav.control.memory.ObstacleMemory.forget`, the confirmation rule
+  (``ControllerConfig.confirm_hits``), the weights of
+  :mod:`apfnav.control.weights` and the repulsion of
+  :func:`apfnav.control.field.repulsion`, in one loop;
+- :func:`closest_approach`: the reachable descent's distances from the samples of its
+  predicted paths to the stored coordinates (:func:`apfnav.control.descent.reachable.path_costs`),
+  reduced as they are formed instead of held as a (paths x samples x coordinates) array.
+
+They compute the same formulas in the same order as the numpy code; results agree with
+it to rounding (the numpy code's BLAS products may round differently in the last bit), so
+a closed-loop run with and without the kernels can differ in late digits. Same input, same
+output, either way. :func:`closest_approach` forms its dot products as fused multiply-adds
+in coordinate order, as OpenBLAS's x86-64 kernels do: with that BLAS its results are the
+numpy code's bit for bit up to 195 stored coordinates (beyond, OpenBLAS rounds some
+columns of its product unfused).
+
+The kernels are used when numba imports and the environment variable ``APFNAV_JIT`` is not
+``0``; :func:`enabled` tells, :func:`set_enabled` overrides (for controllers and memories
+constructed afterwards: each fixes its choice when constructed). They are compiled by the
+first controller or memory constructed in a process that uses them (about 3-4 s the first
+time, about 0.5 s once numba has cached them on disk; :func:`warm_up` does it explicitly),
+for the float64 arrays the controller passes, so no control step pays for it. numba is
+never imported otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+__all__ = ["enabled", "set_enabled", "warm_up", "merge", "insert_full", "field_pass",
+           "closest_approach", "FIELD_PARAMS"]
+
+FIELD_PARAMS = ("r2_min", "prio_slope", "prio_offset", "reach_slope", "path_scale",
+                "approach_distance", "approach_gain", "approach_cap", "forget2", "confirm")
+"""Order of the entries of :func:`field_pass`'s ``params`` array."""
+
+_state: dict[str, Any] = {}
+
+
+def enabled() -> bool:
+    """True when the compiled kernels are used (numba importable, ``APFNAV_JIT`` != 0)."""
+    if "on" not in _state:
+        on = os.environ.get("APFNAV_JIT", "1").strip() != "0"
+        if on:
+            try:
+                import numba  # noqa: F401
+            except ImportError:
+                on = False
+            except Exception as exc:  # a broken install (e.g. numba too old for numpy)
+                warnings.warn(f"apfnav.control.jit: numba does not import ({exc}); using numpy",
+                              RuntimeWarning, stacklevel=2)
+                on = False
+        _state["on"] = on
+    return _state["on"]
+
+
+def set_enabled(on: bool | None) -> None:
+    """Use the kernels (True; needs numba), the numpy code (False), or decide again from
+    the environment (None). Controllers and memories constructed afterwards follow it
+    (each keeps the choice made when it was constructed)."""
+    if on is None:
+        _state.pop("on", None)
+        return
+    if on:
+        try:
+            import numba  # noqa: F401
+        except ImportError as exc:
+            raise ImportError(
+                'apfnav.control.jit: numba is not installed (pip install "apfnav[fast]")'
+            ) from exc
+    _state["on"] = bool(on)
+
+
+def _compiled() -> tuple[Any, Any, Any, Any]:
+    """The compiled (merge, field_pass, insert_full, closest_approach), compiled once per
+    process."""
+    if "kernels" not in _state:
+        from numba import njit
+
+        _register_fma()
+        _state["kernels"] = tuple(
+            njit(cache=True, nogil=True)(f)
+            for f in (_merge_py, _field_pass_py, _insert_full_py, _closest_approach_py))
+    return _state["kernels"]
+
+
+def _fma(a: float, b: float, c: float) -> float:
+    """``a * b + c`` rounded once (a fused multiply-add); compiled, the processor's (or
+    libm's) ``fma``."""
+    if hasattr(math, "fma"):  # Python >= 3.13
+        return math.fma(a, b, c)
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        return a * b + c  # inf / NaN propagate as in a fused multiply-add
+    try:
+        return float(Fraction(a) * Fraction(b) + Fraction(c))
+    except OverflowError:  # beyond the float range: +-inf, as a fused multiply-add gives
+        return a * b + c
+
+
+def _register_fma() -> None:
+    """Give :func:`_fma` its numba implementation, LLVM's ``llvm.fma.f64``."""
+    from numba import types
+    from numba.extending import intrinsic, overload
+
+    @intrinsic
+    def llvm_fma(typingctx, a, b, c):
+        sig = types.float64(types.float64, types.float64, types.float64)
+        return sig, lambda context, builder, signature, args: builder.fma(*args)
+
+    @overload(_fma)
+    def _fma_numba(a, b, c):
+        return lambda a, b, c: llvm_fma(a, b, c)
+
+
+def warm_up() -> bool:
+    """Compile the kernels now (a no-op without numba); returns :func:`enabled`."""
+    if not enabled():
+        return False
+    if _state.get("warm"):
+        return True
+    for dim in (2, 3):
+        rec = np.zeros((2, dim + 5))
+        rec[:, dim] = 1.0
+        rec[:, dim + 3] = 1.0
+        merge(rec, 1, np.zeros((1, dim)), 1.0, 0.0, 16.0, np.zeros(1, dtype=np.bool_))
+        field_pass(rec, 1, np.ones(dim), np.ones(dim), np.ones(dim), np.ones(len(FIELD_PARAMS)),
+                   True, True, np.zeros(dim), np.zeros(2, dtype=np.bool_))
+        fixed = np.ones(dim)
+        fixed.flags.writeable = False  # a controller's destination is read-only
+        for dest in (np.ones(dim), fixed):
+            insert_full(rec.copy(), 1, rec[:1].copy(), np.zeros(dim), dest, True)
+        closest_approach(np.ones((2, dim)), 1, np.ones((dim, 2)), np.ones(2), np.ones(2),
+                         1.0, np.empty((2, 2)), np.empty((2, 1), dtype=np.bool_))
+    _state["warm"] = True
+    return True
+
+
+def merge(rec: np.ndarray, n: int, det: np.ndarray, merge2: float, t: float,
+          max_count: float, merged: np.ndarray) -> int:
+    """Merge detections into the record matrix of an ObstacleMemory, in place.
+
+    Args:
+        rec: (capacity, D + 5) record matrix (coordinates, count, last seen, pinned, gain,
+            virtual); rows ``[:n]`` are live.
+        n: live rows (>= 1).
+        det: (k, D) finite detections, m.
+        merge2: squared merge distance, m^2.
+        t: time, s.
+        max_count: cap on the merge count.
+        merged: (k,) bool output, True for the detections merged.
+
+    Returns:
+        How many detections merged.
+    """
+    return _compiled()[0](rec, n, det, merge2, t, max_count, merged)
+
+
+def insert_full(rec: np.ndarray, n: int, new: np.ndarray, position: np.ndarray,
+                destination: np.ndarray, by_goal: bool) -> int:
+    """Insert the rows ``new`` (k, D + 5) into a full record matrix, keeping the ``capacity``
+    most relevant of the ``n + k`` rows in their order (the rule of
+    :class:`~apfnav.control.memory.ObstacleMemory`: pinned first, then ahead of the vehicle relative
+    to ``destination`` (if ``by_goal``), then nearer; exact ties keep the older row).
+    Returns the number of rows kept."""
+    return _compiled()[2](rec, n, new, position, destination, by_goal)
+
+
+def field_pass(rec: np.ndarray, n: int, x: np.ndarray, g: np.ndarray, h: np.ndarray,
+               params: np.ndarray, keep_pinned: bool, can_forget: bool, push: np.ndarray,
+               drop: np.ndarray) -> int:
+    """Forget rule, weights and repulsion over the live rows of a record matrix.
+
+    Args:
+        rec, n: as in :func:`merge`.
+        x: (D,) vehicle position, m.
+        g: (D,) unit direction to the destination.
+        h: (D,) unit heading reference.
+        params: (len(FIELD_PARAMS),) constants, in :data:`FIELD_PARAMS` order.
+        keep_pinned: pinned rows are never forgotten.
+        can_forget: False when the destination direction is undefined (at the goal).
+        push: (D,) output, ``-sum_i w_i grad P_i`` over the rows kept, 1/m^2.
+        drop: (>= n,) bool output, True for the rows to forget (they add no push).
+
+    Returns:
+        How many rows are to be forgotten.
+    """
+    return _compiled()[1](rec, n, x, g, h, params, keep_pinned, can_forget, push, drop)
+
+
+def closest_approach(flat: np.ndarray, samples: int, points_t: np.ndarray, p2: np.ndarray,
+                     r2: np.ndarray, contact2: float, closest2: np.ndarray,
+                     hit: np.ndarray) -> None:
+    """Squared distances between path samples and stored coordinates, reduced (the kernel
+    of :func:`apfnav.control.descent.reachable.path_costs`; D = 2 or 3).
+
+    Each squared distance is ``(-2 p.q + |p|^2) + |q|^2`` with ``p.q`` summed by fused
+    multiply-adds in coordinate order; the minima propagate NaN, as numpy's do.
+
+    Args:
+        flat: (K S, D) C-contiguous path samples, ``samples`` per path in path order, m.
+        samples: S, samples per path.
+        points_t: (D, M) C-contiguous coordinates (transposed), m.
+        p2: (K S,) ``|p|^2`` of the samples, m^2.
+        r2: (M,) ``|q|^2`` of the coordinates, m^2.
+        contact2: squared contact distance, m^2.
+        closest2: (K, M) output: each path's smallest squared distance to each
+            coordinate, m^2.
+        hit: (K, S) bool output: the smallest squared distance of the sample to a
+            coordinate is below ``contact2``.
+    """
+    _compiled()[3](flat, samples, points_t, p2, r2, contact2, closest2, hit)
+
+
+# -- the kernels, as plain Python (numba compiles them; they also run uncompiled) ---------
+def _merge_py(rec, n, det, merge2, t, max_count, merged):  # pragma: no cover - compiled
+    k, D = det.shape
+    nearest = np.empty(k, np.int64)
+    hits = 0
+    for a in range(k):
+        best = np.inf
+        bj = 0
+        for j in range(n):
+            s = 0.0
+            for d in range(D):
+                q = det[a, d] - rec[j, d]
+                s += q * q
+            if s < best:
+                best = s
+                bj = j
+        nearest[a] = bj
+        merged[a] = best < merge2
+        if merged[a]:
+            hits += 1
+    if hits == 0:
+        return 0
+    count = np.zeros(n, np.int64)
+    unique = True
+    for a in range(k):
+        if merged[a]:
+            count[nearest[a]] += 1
+            if count[nearest[a]] > 1:
+                unique = False
+    if unique:  # each merged detection has its own entry: the running mean
+        for a in range(k):
+            if merged[a]:
+                j = nearest[a]
+                c1 = rec[j, D] + 1.0
+                for d in range(D):
+                    rec[j, d] += (det[a, d] - rec[j, d]) / c1
+                rec[j, D] = min(c1, max_count)
+                rec[j, D + 1] = t
+        return hits
+    sums = np.zeros((n, D))
+    for a in range(k):
+        if merged[a]:
+            for d in range(D):
+                sums[nearest[a], d] += det[a, d]
+    for j in range(n):
+        if count[j]:
+            c = rec[j, D]
+            h = float(count[j])
+            for d in range(D):
+                rec[j, d] = (c * rec[j, d] + sums[j, d]) / (c + h)
+            rec[j, D] = min(c + h, max_count)
+            rec[j, D + 1] = t
+    return hits
+
+
+def _field_pass_py(rec, n, x, g, h, params, keep_pinned, can_forget, push,
+                   drop):  # pragma: no cover - compiled
+    D = x.shape[0]
+    r2_min, prio_slope, prio_offset, reach_slope = params[0], params[1], params[2], params[3]
+    path_scale, approach_distance, approach_gain = params[4], params[5], params[6]
+    approach_cap, forget2, confirm = params[7], params[8], params[9]
+    for d in range(D):
+        push[d] = 0.0
+    dropped = 0
+    for i in range(n):
+        d2 = 0.0
+        along = 0.0
+        toward = 0.0
+        for d in range(D):
+            o = rec[i, d] - x[d]
+            d2 += o * o
+            along += o * g[d]
+            toward += o * h[d]
+        if (can_forget and along < 0.0 and d2 > forget2
+                and not (keep_pinned and rec[i, D + 2] > 0.5)):
+            drop[i] = True
+            dropped += 1
+            continue
+        drop[i] = False
+        if rec[i, D] < confirm:  # not confirmed yet (ControllerConfig.confirm_hits)
+            continue
+        r2 = max(d2, r2_min)
+        r = np.sqrt(r2)
+        inv_r = 1.0 / r
+        cos = toward * inv_r
+        w = cos * prio_slope + prio_offset
+        w *= max(min(r * reach_slope + 4.0, 1.0), 0.0)
+        ahead_on_line = max(along, 0.0)
+        w /= max(r2 - ahead_on_line * ahead_on_line, 0.0) * path_scale + 1.0
+        if approach_gain > 0.0:
+            rise = min(max(inv_r * approach_distance - 1.0, 0.0), approach_cap)
+            a = max(cos, 0.0)
+            w *= a * a * rise * approach_gain + 1.0
+        w *= rec[i, D + 3]
+        c = inv_r * inv_r * inv_r * w
+        for d in range(D):
+            push[d] -= c * (rec[i, d] - x[d])
+    return dropped
+
+
+def _insert_full_py(rec, n, new, position, destination, by_goal):  # pragma: no cover
+    cap = rec.shape[0]
+    D = position.shape[0]
+    total = n + new.shape[0]
+    rows = np.empty((total, rec.shape[1]))
+    rows[:n] = rec[:n]
+    rows[n:] = new
+    dist2 = np.empty(total)
+    rank = np.ones(total)
+    for i in range(total):
+        s = 0.0
+        along = 0.0
+        for d in range(D):
+            o = rows[i, d] - position[d]
+            s += o * o
+            along += o * (destination[d] - position[d])
+        dist2[i] = s
+        if by_goal and along < 0.0:
+            rank[i] = 2.0
+        if rows[i, D + 2] > 0.5:
+            rank[i] = 0.0
+    # lexicographic (rank, dist2), stable: a stable sort by the minor key, then the major
+    order = np.argsort(dist2, kind="mergesort")
+    order = order[np.argsort(rank[order], kind="mergesort")]
+    keep = np.sort(order[: min(cap, total)])
+    m = keep.shape[0]
+    for i in range(m):
+        rec[i] = rows[keep[i]]
+    return m
+
+
+def _closest_approach_py(flat, samples, points_t, p2, r2, contact2, closest2,
+                         hit):  # pragma: no cover - compiled
+    """:func:`closest_approach`, as plain Python (the arguments are its own)."""
+    n, D = flat.shape
+    M = points_t.shape[1]
+    q0, q1, q2 = points_t[0], points_t[1], points_t[D - 1]
+    for k in range(n // samples):
+        c = closest2[k]
+        for m in range(M):
+            c[m] = np.inf
+        for s in range(samples):
+            i = k * samples + s
+            a0, a1, a2, p2_i = flat[i, 0], flat[i, 1], flat[i, D - 1], p2[i]
+            near = 0
+            n_nan = 0
+            for m in range(M):
+                dot = _fma(a1, q1[m], a0 * q0[m])
+                if D == 3:
+                    dot = _fma(a2, q2[m], dot)
+                v = (dot * -2.0 + p2_i) + r2[m]
+                cm = c[m]
+                c[m] = v if (v < cm or v != v) else cm  # NaN sticks, as in np.minimum
+                near += v < contact2
+                n_nan += v != v
+            hit[k, s] = n_nan == 0 and near > 0  # the row's minimum (NaN if any) < contact2

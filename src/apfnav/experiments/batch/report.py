@@ -1,0 +1,464 @@
+"""Reports of a results store: a markdown table, figures, Parquet and CSV exports.
+
+For each suite and controller (its label):
+
+- runs; success rate with its 95 % Wilson score interval; collision and timeout rates;
+- median and mean time to the goal, s, and mean energy index, over the successful runs;
+- mean path length ratio (path length / straight start–goal distance, the ``straight_m``
+  column stored with each run), over the successful runs;
+- paired with a reference controller (same ``scenario_hash`` and ``seed``, both
+  successful), the number of pairs and, for time and for energy index, the ratio of
+  totals over the pairs (:func:`ratio_of_totals`: the controller's sum over the pairs /
+  the reference's sum over the same pairs) and the median of the per-pair ratios
+  (:func:`median_of_ratios`; pairs whose reference value is 0 are left out of it). The
+  median explodes when the reference spends almost nothing in most pairs (a sequential
+  run on an almost straight track); the ratio of totals does not. The reference is
+  ``--reference`` if given, else ``sequential`` when the suite has it, else ``plain``.
+
+Files written to the output directory (each atomically: written to a temporary file in
+the same directory, then renamed): ``report.md``, ``runs.parquet``, ``runs.csv``,
+``<suite>-time.png``, ``<suite>-energy.png``, ``<suite>-success.png``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import statistics
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from apfnav.errors import ApfnavError, require
+
+__all__ = [
+    "Z95",
+    "GroupStats",
+    "Report",
+    "ReportError",
+    "default_reference",
+    "markdown_table",
+    "median_of_ratios",
+    "ratio_of_totals",
+    "summarize",
+    "wilson_interval",
+    "write_report",
+]
+
+Z95 = 1.959963984540054
+"""The standard normal quantile of 0.975 (a two-sided 95 % interval)."""
+
+
+class ReportError(ApfnavError, ValueError):
+    """A report cannot be made (no runs, unknown reference controller)."""
+
+
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion ``successes / n``.
+
+    ``(nan, nan)`` for ``n == 0``.
+    """
+    if n <= 0:
+        return (math.nan, math.nan)
+    if not 0 <= successes <= n:
+        raise ValueError(f"successes: expected 0..{n}, got {successes}")
+    p = successes / n
+    z2 = z * z
+    denom = 1.0 + z2 / n
+    centre = (p + z2 / (2 * n)) / denom
+    half = z / denom * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return (lo, hi)
+
+
+@dataclass(frozen=True)
+class GroupStats:
+    """The report's numbers for one (suite, controller label); rates in [0, 1], NaN
+    where there is no data."""
+
+    suite: str
+    label: str
+    controller: str
+    runs: int
+    successes: int
+    success_rate: float
+    success_lo: float
+    success_hi: float
+    collision_rate: float
+    timeout_rate: float
+    time_median: float
+    time_mean: float
+    energy_mean: float
+    path_ratio_mean: float
+    reference: str | None = None
+    time_ratio_median: float = math.nan
+    energy_ratio_median: float = math.nan
+    pairs: int = 0
+    time_ratio_total: float = math.nan
+    energy_ratio_total: float = math.nan
+    times: tuple[float, ...] = field(default=(), repr=False)
+    energies: tuple[float, ...] = field(default=(), repr=False)
+
+
+def _mean(xs: Sequence[float]) -> float:
+    return statistics.fmean(xs) if xs else math.nan
+
+
+def _median(xs: Sequence[float]) -> float:
+    return statistics.median(xs) if xs else math.nan
+
+
+Pair = tuple[float | None, float | None]
+"""A paired run's metric: (controller's value, reference's value); None when unknown."""
+
+
+def ratio_of_totals(pairs: Iterable[Pair]) -> float:
+    """Sum of the controller's values / sum of the reference's values, over the pairs
+    where both are known (a reference value of 0 counts); NaN when that sum is 0."""
+    known = [(float(x), float(r)) for x, r in pairs if x is not None and r is not None]
+    den = math.fsum(r for _, r in known)
+    return math.fsum(x for x, _ in known) / den if den else math.nan
+
+
+def median_of_ratios(pairs: Iterable[Pair]) -> float:
+    """Median of value / reference value over the pairs where both are known and the
+    reference's is not 0; NaN when there is none."""
+    return _median([float(x) / float(r) for x, r in pairs if x is not None and r])
+
+
+def default_reference(labels: Iterable[str]) -> str | None:
+    """``sequential`` if present, else ``plain``, else None."""
+    labels = set(labels)
+    for name in ("sequential", "plain"):
+        if name in labels:
+            return name
+    return None
+
+
+def summarize(rows: Sequence[dict[str, Any]], reference: str | None = None) -> list[GroupStats]:
+    """Per (suite, label) statistics of stored run rows (dicts with the ``runs`` columns),
+    in order of first appearance.
+
+    Raises:
+        ReportError: ``reference`` is given but no suite has a controller of that label.
+    """
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["suite"], r["label"]), []).append(r)
+    labels_by_suite: dict[str, list[str]] = {}
+    for suite, label in groups:
+        labels_by_suite.setdefault(suite, []).append(label)
+    if reference is not None and not any(reference in v for v in labels_by_suite.values()):
+        have = sorted({lab for v in labels_by_suite.values() for lab in v})
+        raise ReportError(
+            f"--reference: no controller labelled {reference!r} in the results "
+            f"(have: {', '.join(have) or 'none'})"
+        )
+    out = []
+    for (suite, label), rs in groups.items():
+        ref = reference if reference is not None else default_reference(labels_by_suite[suite])
+        if ref not in labels_by_suite[suite]:
+            ref = None
+        ok = [r for r in rs if r["success"]]
+        times = [float(r["time_s"]) for r in ok if r["time_s"] is not None]
+        energies = [float(r["energy_index"]) for r in ok if r["energy_index"] is not None]
+        ratios = [
+            float(r["path_length_m"]) / float(r["straight_m"])
+            for r in ok
+            if r["path_length_m"] is not None and r["straight_m"]
+        ]
+        n = len(rs)
+        k = len(ok)
+        lo, hi = wilson_interval(k, n)
+        tp: list[Pair] = []
+        ep: list[Pair] = []
+        if ref is not None:
+            base = {
+                (r["scenario_hash"], r["seed"]): r for r in groups[(suite, ref)] if r["success"]
+            }
+            for r in ok:
+                b = base.get((r["scenario_hash"], r["seed"]))
+                if b is not None:
+                    tp.append((r["time_s"], b["time_s"]))
+                    ep.append((r["energy_index"], b["energy_index"]))
+        out.append(
+            GroupStats(
+                suite=suite,
+                label=label,
+                controller=str(rs[0]["controller"]),
+                runs=n,
+                successes=k,
+                success_rate=k / n if n else math.nan,
+                success_lo=lo,
+                success_hi=hi,
+                collision_rate=sum(bool(r["collided"]) for r in rs) / n if n else math.nan,
+                timeout_rate=sum(r["outcome"] == "timeout" for r in rs) / n if n else math.nan,
+                time_median=_median(times),
+                time_mean=_mean(times),
+                energy_mean=_mean(energies),
+                path_ratio_mean=_mean(ratios),
+                reference=ref,
+                time_ratio_median=median_of_ratios(tp),
+                energy_ratio_median=median_of_ratios(ep),
+                pairs=len(tp),
+                time_ratio_total=ratio_of_totals(tp),
+                energy_ratio_total=ratio_of_totals(ep),
+                times=tuple(times),
+                energies=tuple(energies),
+            )
+        )
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# markdown
+# --------------------------------------------------------------------------------------
+
+
+def _f(x: float, digits: int = 1) -> str:
+    return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def _pct(x: float) -> str:
+    return "—" if math.isnan(x) else f"{100 * x:.0f} %"
+
+
+_HEADER = (
+    "| Suite | Controller | Runs | Success [95 % CI] | Collision | Timeout "
+    "| Time median (s) | Time mean (s) | Energy mean | Path ratio "
+    "| Time / ref (totals) | Energy / ref (totals) "
+    "| Time / ref (median) | Energy / ref (median) | Pairs |"
+)
+
+
+def markdown_table(stats: Sequence[GroupStats]) -> str:
+    """The statistics as a GitHub markdown table (one row per suite and controller)."""
+    lines = [_HEADER, "|" + "---|" * _HEADER.count(" |")]
+    for s in stats:
+        if s.reference is None:
+            ratios, pairs = ["—"] * 4, "—"
+        elif s.label == s.reference:
+            ratios, pairs = ["1 (ref)"] * 4, str(s.pairs)
+        else:
+            ratios = [
+                _f(x, 2)
+                for x in (
+                    s.time_ratio_total,
+                    s.energy_ratio_total,
+                    s.time_ratio_median,
+                    s.energy_ratio_median,
+                )
+            ]
+            pairs = str(s.pairs)
+        ci = f"{_pct(s.success_rate)} [{_pct(s.success_lo)}, {_pct(s.success_hi)}]"
+        lines.append(
+            f"| {s.suite} | {s.label} | {s.runs} | {ci} | {_pct(s.collision_rate)} "
+            f"| {_pct(s.timeout_rate)} | {_f(s.time_median)} | {_f(s.time_mean)} "
+            f"| {_f(s.energy_mean, 2)} | {_f(s.path_ratio_mean, 2)} | {' | '.join(ratios)} "
+            f"| {pairs} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+_NOTES = """\
+Success: reached the goal radius without a collision; 95 % Wilson score interval.
+Time, energy index and path ratio (path length / straight start-goal distance) are over
+the successful runs. Ratios "/ ref" are over paired runs: the controller's run and the
+reference's ({ref}) on the same scenario and seed, both successful ("Pairs" counts them).
+"(totals)": the controller's total time (energy index) over the pairs / the reference's
+total over the same pairs. "(median)": median over the pairs of the per-pair ratio (pairs
+with a reference value of 0 left out); it explodes when the reference spends almost no
+energy in most pairs (an almost straight run), the ratio of totals does not.
+"""
+
+
+# --------------------------------------------------------------------------------------
+# files
+# --------------------------------------------------------------------------------------
+
+
+def _atomic(path: Path, write: Callable[[Path], None]) -> None:
+    """Write ``path`` through a temporary file in the same directory, then rename."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _write_text(path: Path, text: str) -> None:
+    _atomic(path, lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def _write_csv(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        w.writerow(["" if r[c] is None else r[c] for c in columns])
+    _write_text(path, buf.getvalue())
+
+
+def _arrow_type(pa: Any, column: str, rows: Sequence[dict[str, Any]]) -> Any:
+    if column in ("success", "collided"):
+        return pa.bool_()
+    values = [r[column] for r in rows if r[column] is not None]
+    if values and all(isinstance(v, str) for v in values):
+        return pa.string()
+    if column in ("id", "seed", "escapes", "dimension"):
+        return pa.int64()
+    if values and all(isinstance(v, int) for v in values):
+        return pa.int64()
+    if not values and column in ("suite", "scenario", "outcome"):
+        return pa.string()
+    return pa.float64()
+
+
+def _write_parquet(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
+    pa = require("pyarrow", "cli")
+    pq = require("pyarrow.parquet", "cli")
+    arrays = {}
+    for c in columns:
+        t = _arrow_type(pa, c, rows)
+        values = [r[c] for r in rows]
+        if c in ("success", "collided"):
+            values = [None if v is None else bool(v) for v in values]
+        arrays[c] = pa.array(values, type=t)
+    table = pa.table(arrays)
+    _atomic(path, lambda p: pq.write_table(table, str(p)))
+
+
+def _figures(out: Path, suite: str, stats: Sequence[GroupStats]) -> list[Path]:
+    require("matplotlib", "plot")
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    labels = [s.label for s in stats]
+    files = []
+    safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in suite)
+    for what, attr, ylabel in (
+        ("time", "times", "time to goal, s (successful runs)"),
+        ("energy", "energies", "energy index (successful runs)"),
+    ):
+        fig, ax = plt.subplots(figsize=(1.6 + 1.2 * len(stats), 4.0))
+        data = [list(getattr(s, attr)) or [math.nan] for s in stats]
+        box = ax.boxplot(data, showmeans=True)
+        ax.legend(  # below the axes, clear of the data
+            [box["medians"][0], box["means"][0], box["fliers"][0]],
+            ["median", "mean", "beyond 1.5 IQR"],
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.09),
+            ncol=min(3, len(stats) + 1),
+            frameon=False,
+            fontsize="small",
+            handlelength=1.5,
+            columnspacing=1.0,
+        )
+        ax.set_xticks(range(1, len(labels) + 1), labels)
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"{suite}: {what}")
+        ax.grid(axis="y", alpha=0.3)
+        fig.tight_layout()
+        path = out / f"{safe}-{what}.png"
+        _atomic(path, lambda p, fig=fig: fig.savefig(p, format="png", dpi=110))
+        plt.close(fig)
+        files.append(path)
+    fig, ax = plt.subplots(figsize=(1.6 + 1.2 * len(stats), 4.0))
+    rate = [s.success_rate for s in stats]
+    err = [
+        [max(0.0, s.success_rate - s.success_lo) for s in stats],
+        [max(0.0, s.success_hi - s.success_rate) for s in stats],
+    ]
+    ax.bar(labels, rate, yerr=err, capsize=4, color="tab:blue", alpha=0.8)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate (95 % Wilson interval)")
+    ax.set_title(f"{suite}: success")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    path = out / f"{safe}-success.png"
+    _atomic(path, lambda p: fig.savefig(p, format="png", dpi=110))
+    plt.close(fig)
+    files.append(path)
+    return files
+
+
+@dataclass
+class Report:
+    """What :func:`write_report` produced."""
+
+    stats: list[GroupStats]
+    markdown: str
+    table: str
+    files: list[Path]
+    errors: int
+
+
+def _barn_section(rows: list[dict[str, Any]]) -> str | None:
+    """The BARN table (score, DWA side by side) when the file holds BARN runs."""
+    try:
+        from apfnav.experiments.benchmarks.barn_report import barn_section
+    except ImportError:  # pragma: no cover - the benchmark package is optional
+        return None
+    return barn_section(rows)
+
+
+def write_report(
+    db: str | os.PathLike[str],
+    out: str | os.PathLike[str] = "report",
+    *,
+    reference: str | None = None,
+    figures: bool = True,
+    exports: bool = True,
+) -> Report:
+    """Summarise the results file ``db`` into the directory ``out`` (created).
+
+    Raises:
+        StoreError: ``db`` is missing or not a results file. ReportError: no runs, or an
+        unknown ``reference``.
+    """
+    from apfnav.experiments.batch.store import ResultStore
+
+    with ResultStore(db, create=False) as store:
+        rows = store.rows()
+        columns = store.columns()
+        errors = store.errors()
+    if not rows:
+        raise ReportError(f"{db}: no runs stored yet")
+    stats = summarize(rows, reference)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    table = markdown_table(stats)
+    refs = sorted({s.reference for s in stats if s.reference})
+    ref_text = " / ".join(refs) if refs else "none (no reference controller in the results)"
+    parts = [f"# apfnav batch report: {Path(db).name}\n", table, _NOTES.format(ref=ref_text)]
+    if errors:
+        parts.append(f"\n{len(errors)} run(s) raised an error (see the `errors` table):\n")
+        for e in errors[:20]:
+            parts.append(
+                f"- {e['suite']} / {e['scenario']} / {e['label']} / seed {e['seed']}: "
+                f"{e['message'].splitlines()[0] if e['message'] else ''}\n"
+            )
+    barn = _barn_section(rows)
+    if barn:
+        parts.append("\n" + barn)
+    markdown = "".join(p if p.endswith("\n") else p + "\n" for p in parts)
+    files: list[Path] = []
+    path = out / "report.md"
+    _write_text(path, markdown)
+    files.append(path)
+    if exports:
+        _write_parquet(out / "runs.parquet", columns, rows)
+        _write_csv(out / "runs.csv", columns, rows)
+        files += [out / "runs.parquet", out / "runs.csv"]
+    if figures:
+        for suite in dict.fromkeys(s.suite for s in stats):
+            files += _figures(out, suite, [s for s in stats if s.suite == suite])
+    return Report(stats, markdown, table, files, len(errors))

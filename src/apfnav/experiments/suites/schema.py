@@ -1,0 +1,861 @@
+"""Suite files: what a batch runs (see ``docs/batch.md``).
+
+A suite is TOML: a ``name``, the ``seeds`` every scenario is run with, a list of
+``[[scenarios]]`` (built-in names, scenario files, or generator blocks) and a list of
+``[[controllers]]`` (a controller name and a table of config overrides). It is validated
+with pydantic on load (unknown keys rejected); every problem is reported as one line
+``file: field: what was expected`` in a :class:`~apfnav.errors.SuiteError` whose
+``problems`` attribute lists the ``(field, message)`` pairs. All the problems of a file
+come in one error, not one stage at a time: the suite's own keys are checked even when
+an entry is malformed, and loading also checks what pydantic cannot see (built-in
+scenario names, scenario files, a ``sequential`` controller with no 3D scenario).
+
+:meth:`Suite.runs` expands a suite to its deterministic list of :class:`RunSpec`
+(scenario, controller, overrides, seed): scenarios in file order (a generator block's
+scenarios in index order), then controllers in file order, then seeds. A controller that
+cannot run a scenario (``sequential`` on a 2D scenario) is skipped for it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import functools
+import hashlib
+import json
+import math
+import os
+import re
+import tomllib
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from apfnav.errors import ConfigError, MissingExtraError, ScenarioError, SuiteError
+
+try:
+    from pydantic import (
+        BaseModel,
+        ConfigDict,
+        Field,
+        ValidationError,
+        field_validator,
+        model_validator,
+    )
+    from pydantic_core import PydanticCustomError
+except ImportError as _exc:  # pragma: no cover - depends on the environment
+    raise MissingExtraError(
+        "suite files need pydantic; install it with: pip install 'apfnav[sim]'"
+    ) from _exc
+
+__all__ = [
+    "GENERATOR_SEED_STRIDE",
+    "ControllerEntry",
+    "RunSpec",
+    "ScenarioEntry",
+    "Suite",
+    "SuiteSpec",
+    "builtin_suites",
+    "config_hash",
+    "load_suite",
+    "parse_suite",
+]
+
+GENERATOR_SEED_STRIDE = 1_000_000
+"""Scenario ``i`` of a generator block with ``seed = s`` is generated with seed
+``s * GENERATOR_SEED_STRIDE + i`` (so blocks with different seeds never overlap)."""
+
+_PROBLEMS = "apfnav_suite_problems"
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+_SOURCE_KEYS = ("builtin", "file", "generator")
+
+Problem = tuple[str, str]
+
+
+# --------------------------------------------------------------------------------------
+# controllers and their overrides
+# --------------------------------------------------------------------------------------
+
+
+def _controllers() -> dict[str, str]:
+    from apfnav.sim.simulate import CONTROLLERS
+
+    return dict(CONTROLLERS)
+
+
+def _config_class(controller: str) -> type:
+    if controller == "sequential":
+        from apfnav.baselines.sequential import SequentialConfig
+
+        return SequentialConfig
+    from apfnav.control.config import ControllerConfig
+
+    return ControllerConfig
+
+
+def _file_keys(cls: type) -> list[str]:
+    keys = getattr(cls, "file_keys", None)
+    if callable(keys):
+        return list(keys())
+    return [f.name for f in dataclasses.fields(cls) if f.init]
+
+
+def _from_table(cls: type, table: dict[str, Any]) -> Any:
+    build = getattr(cls, "from_table", None)
+    if callable(build):
+        return build(dict(table))
+    return cls().with_overrides(**table)
+
+
+def override_problems(controller: str, overrides: dict[str, Any]) -> list[Problem]:
+    """``(key, message)`` for each unknown key or bad value of a controller's overrides
+    (keys as in scenario files: angles of ``sequential`` as ``<name>_deg``)."""
+    cls = _config_class(controller)
+    valid = _file_keys(cls)
+    out: list[Problem] = []
+    for key in overrides:
+        if key not in valid:
+            out.append((key, _unknown(key, valid, f"{cls.__name__} parameter")))
+    if out:
+        return out
+    for key, value in overrides.items():
+        try:
+            _from_table(cls, {key: value})
+        except (ConfigError, TypeError, ValueError) as exc:
+            text = str(exc)
+            out.append((key, text[len(key) + 2 :] if text.startswith(f"{key}: ") else text))
+    if not out:
+        try:
+            _from_table(cls, overrides)
+        except (ConfigError, TypeError, ValueError) as exc:
+            out.append(("", str(exc)))
+    return out
+
+
+def override_kwargs(controller: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The overrides as constructor keywords for :func:`apfnav.simulate` (degrees in
+    ``<name>_deg`` keys converted to radians)."""
+    if not overrides:
+        return {}
+    cls = _config_class(controller)
+    if not callable(getattr(cls, "from_table", None)):
+        return dict(overrides)
+    config = _from_table(cls, overrides)
+    names = [f.name for f in dataclasses.fields(cls) if f.init]
+    return {n: getattr(config, n) for n in names if n in overrides or f"{n}_deg" in overrides}
+
+
+def _canonical(value: Any) -> Any:
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int | float):
+        return float(value)
+    if isinstance(value, dict):
+        return {str(k): _canonical(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_canonical(v) for v in value]
+    return str(value)
+
+
+def config_hash(controller: str, overrides: dict[str, Any] | None = None) -> str:
+    """sha256 (hex) of the canonical JSON of the controller name and its overrides (as
+    written in the suite file; keys sorted, numbers as floats): ``w_o = 1`` and
+    ``w_o = 1.0`` hash alike."""
+    payload = json.dumps(
+        {"controller": controller, "overrides": _canonical(overrides or {})},
+        sort_keys=True,
+        separators=(",", ":"),
+        allow_nan=False,
+    )
+    return hashlib.sha256(f"apfnav-config-v1\n{payload}".encode()).hexdigest()
+
+
+# --------------------------------------------------------------------------------------
+# pydantic models
+# --------------------------------------------------------------------------------------
+
+
+def _raise(problems: Sequence[Problem]) -> None:
+    if problems:
+        summary = "; ".join(f"{p}: {m}" if p else m for p, m in problems)
+        raise PydanticCustomError(
+            _PROBLEMS, "{summary}", {"summary": summary, "problems": list(problems)}
+        )
+
+
+def _seeds_problems(value: Any, path: str) -> list[Problem]:
+    if isinstance(value, bool):
+        return [(path, f"expected an integer count or an array of integers, {_got(value)}")]
+    if isinstance(value, int):
+        if value < 1:
+            return [(path, f"a count of seeds must be >= 1, got {value}")]
+        return []
+    if not isinstance(value, list | tuple):
+        return [(path, f"expected an integer count or an array of integers, {_got(value)}")]
+    if not value:
+        return [(path, "needs at least one seed")]
+    out: list[Problem] = []
+    for i, s in enumerate(value):
+        if isinstance(s, bool) or not isinstance(s, int):
+            out.append((f"{path}[{i}]", f"expected an integer >= 0, {_got(s)}"))
+        elif s < 0:
+            out.append((f"{path}[{i}]", f"expected an integer >= 0, got {s}"))
+    if not out and len(set(value)) != len(value):
+        out.append((path, f"seeds must be distinct, got {list(value)}"))
+    return out
+
+
+def _seed_list(value: Any) -> tuple[int, ...]:
+    return tuple(range(value)) if isinstance(value, int) else tuple(value)
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+class ScenarioEntry(BaseModel):
+    """One ``[[scenarios]]`` table: exactly one of ``builtin``, ``file`` (relative to the
+    suite file) or ``generator`` (with ``count``, ``seed`` and the generator's parameters
+    as further keys); optional ``seeds`` overrides the suite's."""
+
+    model_config = ConfigDict(extra="allow", frozen=True, strict=True)
+
+    builtin: str | None = Field(None, description="a built-in scenario name")
+    file: str | None = Field(None, description="a scenario file, relative to the suite file")
+    generator: str | None = Field(None, description="a generator name (see `GENERATORS`)")
+    count: int | None = Field(None, ge=1, le=GENERATOR_SEED_STRIDE, description="scenarios")
+    seed: int | None = Field(None, ge=0, description="generator seed of the block")
+    seeds: Any = Field(None, description="seeds of the runs (count or list)")
+
+    @model_validator(mode="after")
+    def _check(self) -> ScenarioEntry:
+        from apfnav.scenarios.generators import GENERATORS
+
+        problems: list[Problem] = []
+        given = [k for k in _SOURCE_KEYS if getattr(self, k) is not None]
+        extra = dict(self.model_extra or {})
+        if len(given) != 1:
+            what = "none" if not given else " and ".join(given)
+            problems.append(("", f"expected exactly one of builtin, file or generator, got {what}"))
+        if self.seeds is not None:
+            problems += _seeds_problems(self.seeds, "seeds")
+        if self.generator is None:
+            for key in ("count", "seed"):
+                if getattr(self, key) is not None:
+                    problems.append((key, f"{key!r} is only for generator blocks"))
+            valid = [*_SOURCE_KEYS, "seeds"]
+            for key in extra:
+                problems.append((key, _unknown(key, valid, "key", " in [[scenarios]]")))
+        elif self.generator not in GENERATORS:
+            problems.append(("generator", _unknown(self.generator, list(GENERATORS), "generator")))
+        else:
+            problems += GENERATORS[self.generator].problems(extra)
+        _raise(problems)
+        return self
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The generator parameters (the table's other keys)."""
+        return dict(self.model_extra or {})
+
+
+class ControllerEntry(_Model):
+    """One ``[[controllers]]`` table."""
+
+    name: str = Field(description="controller name: potential, plain or sequential")
+    label: str | None = Field(None, description="name in reports (default: the name)")
+    overrides: dict[str, Any] = Field(default_factory=dict, description="config overrides")
+
+    @model_validator(mode="after")
+    def _check(self) -> ControllerEntry:
+        problems: list[Problem] = []
+        known = _controllers()
+        if self.name not in known:
+            problems.append(("name", _unknown(self.name, list(known), "controller")))
+        else:
+            for key, msg in override_problems(self.name, self.overrides):
+                problems.append((f"overrides.{key}" if key else "overrides", msg))
+        if self.label is not None and not _NAME.match(self.label):
+            problems.append(
+                ("label", f"expected letters, digits, '_', '-' or '.', got {self.label!r}")
+            )
+        _raise(problems)
+        return self
+
+    @property
+    def display(self) -> str:
+        """The label (default: the controller name)."""
+        return self.label or self.name
+
+
+class SuiteSpec(_Model):
+    """A suite file, validated."""
+
+    name: str = Field(description="suite name")
+    description: str = Field("", description="one line")
+    seeds: Any = Field(default=(0,), description="seeds of the runs (count or list)")
+    scenarios: list[ScenarioEntry] = Field(min_length=1, description="[[scenarios]] tables")
+    controllers: list[ControllerEntry] = Field(min_length=1, description="[[controllers]] tables")
+
+    # field validators, not the model validator: they run even when another key (an
+    # entry, say) is malformed, so every problem of the file is reported at once
+    @field_validator("name")
+    @classmethod
+    def _name(cls, v: str) -> str:
+        if not _NAME.match(v):
+            _raise([("", f"expected letters, digits, '_', '-' or '.', got {v!r}")])
+        return v
+
+    @field_validator("description")
+    @classmethod
+    def _description(cls, v: str) -> str:
+        if "\n" in v:
+            _raise([("", "must be a single line")])
+        return v
+
+    @field_validator("seeds")
+    @classmethod
+    def _seeds(cls, v: Any) -> Any:
+        _raise(_seeds_problems(v, ""))
+        return v
+
+    @model_validator(mode="after")
+    def _check(self) -> SuiteSpec:
+        _raise(_duplicate_problems(
+            [(i, c.name, c.label, c.overrides) for i, c in enumerate(self.controllers)]))
+        return self
+
+
+def _duplicate_problems(controllers: Sequence[tuple[int, str, Any, Any]]) -> list[Problem]:
+    """Controllers sharing a label, or the same controller and overrides, given as
+    ``(index, name, label, overrides)``."""
+    problems: list[Problem] = []
+    labels: dict[str, int] = {}
+    configs: dict[str, int] = {}
+    for i, name, label, overrides in controllers:
+        display = label or name
+        if display in labels:
+            problems.append(
+                (
+                    f"controllers[{i}].label",
+                    f"label {display!r} is already used by controllers[{labels[display]}]"
+                    "; give each configuration its own label",
+                )
+            )
+        labels.setdefault(display, i)
+        try:
+            h = config_hash(name, overrides)
+        except (TypeError, ValueError):  # not a table of plain values: reported elsewhere
+            continue
+        if h in configs:
+            problems.append(
+                (f"controllers[{i}]", f"same controller and overrides as controllers[{configs[h]}]")
+            )
+        configs.setdefault(h, i)
+    return problems
+
+
+# --------------------------------------------------------------------------------------
+# pydantic errors -> problems
+# --------------------------------------------------------------------------------------
+
+_EXPECTED = {
+    "string_type": "a string",
+    "int_type": "an integer",
+    "int_from_float": "an integer",
+    "int_parsing": "an integer",
+    "float_type": "a number",
+    "bool_type": "true or false",
+    "dict_type": "a table",
+    "list_type": "an array",
+    "model_type": "a table",
+    "model_attributes_type": "a table",
+}
+
+_FIELD_HELP = {
+    "scenarios": " (write a [[scenarios]] header for each entry)",
+    "controllers": " (write a [[controllers]] header for each entry)",
+}
+
+
+def _got(value: Any) -> str:
+    if isinstance(value, bool):
+        return f"got boolean {str(value).lower()}"
+    if isinstance(value, int):
+        return f"got integer {value}"
+    if isinstance(value, float):
+        return f"got float {value!r}"
+    if isinstance(value, str):
+        text = value if len(value) <= 40 else value[:37] + "..."
+        return f"got string {text!r}"
+    if isinstance(value, list | tuple):
+        return "got array"
+    if isinstance(value, dict):
+        return "got table"
+    return f"got {type(value).__name__}"
+
+
+def _unknown(key: str, valid: Sequence[str], noun: str = "key", where: str = "") -> str:
+    close = difflib.get_close_matches(str(key), list(valid), n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return f"unknown {noun} {key!r}{where}{hint} (valid: {', '.join(valid)})"
+
+
+def _join(path: str, part: str | int) -> str:
+    if isinstance(part, int):
+        return f"{path}[{part}]"
+    if not part:
+        return path
+    if part.startswith("["):  # an index below ``path``
+        return f"{path}{part}"
+    return f"{path}.{part}" if path else part
+
+
+def _path(loc: Sequence[str | int]) -> str:
+    out = ""
+    for part in loc:
+        out = _join(out, part)
+    return out
+
+
+_MODELS = {"": SuiteSpec, "scenarios": ScenarioEntry, "controllers": ControllerEntry}
+
+
+def _problems(exc: ValidationError) -> list[Problem]:
+    out: list[Problem] = []
+    for err in exc.errors(include_url=False):
+        loc = tuple(err["loc"])
+        path = _path(loc)
+        kind = err["type"]
+        value = err.get("input")
+        if kind == _PROBLEMS:
+            for sub, msg in err["ctx"]["problems"]:
+                out.append((_join(path, sub), msg))
+            continue
+        if kind == "extra_forbidden":
+            parent = next((str(p) for p in reversed(loc[:-1]) if isinstance(p, str)), "")
+            model = _MODELS.get(parent, SuiteSpec) if len(loc) > 1 else SuiteSpec
+            where = f" in [[{parent}]]" if parent else ""
+            noun = "key" if parent else "top-level key"
+            out.append((path, _unknown(str(loc[-1]), list(model.model_fields), noun, where)))
+        elif kind == "missing":
+            out.append((path, "required key is missing"))
+        elif kind in _EXPECTED:
+            last = next((str(p) for p in reversed(loc) if isinstance(p, str)), "")
+            hint = _FIELD_HELP.get(last, "") if isinstance(value, dict) else ""
+            expected = "an array of tables" if last in _FIELD_HELP else _EXPECTED[kind]
+            out.append((path, f"expected {expected}, {_got(value)}{hint}"))
+        elif kind == "too_short":
+            out.append((path, f"needs at least {err['ctx'].get('min_length')} entry"))
+        elif kind in ("greater_than_equal", "less_than_equal", "greater_than", "less_than"):
+            ops = {
+                "greater_than_equal": (">=", "ge"),
+                "less_than_equal": ("<=", "le"),
+                "greater_than": (">", "gt"),
+                "less_than": ("<", "lt"),
+            }
+            op, key = ops[kind]
+            out.append((path, f"must be {op} {err['ctx'].get(key)}, got {value!r}"))
+        else:
+            out.append((path, str(err.get("msg", kind))))
+    return out
+
+
+def _raw_duplicate_problems(data: Any) -> list[Problem]:
+    """:func:`_duplicate_problems` of the raw ``[[controllers]]`` tables (when pydantic
+    failed elsewhere, the model validator that checks them did not run)."""
+    controllers = data.get("controllers") if isinstance(data, dict) else None
+    if not isinstance(controllers, list):
+        return []
+    quads = []
+    for i, c in enumerate(controllers):
+        if not isinstance(c, dict) or not isinstance(c.get("name"), str):
+            continue
+        label, overrides = c.get("label"), c.get("overrides", {})
+        if (label is None or isinstance(label, str)) and isinstance(overrides, dict):
+            quads.append((i, c["name"], label, overrides))
+    return _duplicate_problems(quads)
+
+
+class _EntryError(Exception):
+    """A scenario entry that does not give a scenario (the message says why)."""
+
+
+_Loaded = dict[tuple[str, str], Any]
+"""Scenarios of ``builtin`` and ``file`` entries by :func:`_entry_source`."""
+
+
+def _entry_source(key: str, value: str, base_dir: Path | None) -> tuple[str, str]:
+    """``(key, name or path)`` of a ``builtin`` or ``file`` entry: the one rule for where
+    its scenario comes from (a relative file is below ``base_dir``, when given)."""
+    if key == "builtin":
+        return key, value
+    path = Path(value)
+    if not path.is_absolute() and base_dir is not None:
+        path = base_dir / path
+    return key, str(path)
+
+
+def _load_entry(key: str, value: str, base_dir: Path | None, loaded: _Loaded) -> Any:
+    """The scenario of a ``builtin`` or ``file`` entry, from ``loaded`` or loaded once and
+    kept there.
+
+    Raises:
+        _EntryError: an unknown built-in name or a file that does not load.
+    """
+    from apfnav.scenarios import builtin_scenarios, load_scenario
+
+    origin = _entry_source(key, value, base_dir)
+    if origin in loaded:
+        return loaded[origin]
+    try:
+        if key == "builtin":
+            if value not in builtin_scenarios():
+                raise _EntryError(_unknown(value, list(builtin_scenarios()),
+                                             "built-in scenario"))
+            scenario = load_scenario(value)
+        else:
+            scenario = load_scenario(Path(origin[1]))
+    except ScenarioError as exc:
+        raise _EntryError(" | ".join(str(exc).splitlines())) from None
+    loaded[origin] = scenario
+    return scenario
+
+
+def _runs_on(controller: str, dimension: int) -> bool:
+    """Whether ``controller`` can run a scenario of ``dimension`` (sequential operation
+    moves up and down: 3D only)."""
+    return controller != "sequential" or dimension == 3
+
+
+def _cannot_run(name: str) -> str:
+    return f"{name!r} cannot run any scenario of this suite (it needs a 3D scenario)"
+
+
+def _source_problems(data: Any, base_dir: Path | None, loaded: _Loaded) -> list[Problem]:
+    """What pydantic cannot see, on the raw tables (so it is reported alongside pydantic's
+    problems): unknown built-in scenarios, scenario files that do not load, and a
+    ``sequential`` controller in a suite with no 3D scenario. The scenarios it loads are
+    kept in ``loaded``."""
+    from apfnav.scenarios.generators import GENERATORS
+
+    entries = data.get("scenarios") if isinstance(data, dict) else None
+    if not isinstance(entries, list):
+        return []
+    problems: list[Problem] = []
+    dims: set[int] = set()
+    known = True  # every entry's dimension is known
+    for i, entry in enumerate(entries):
+        given = [k for k in _SOURCE_KEYS if isinstance(entry, dict) and entry.get(k) is not None]
+        if len(given) != 1 or not isinstance(entry[given[0]], str):
+            known = False  # pydantic reports it
+            continue
+        key, value = given[0], entry[given[0]]
+        if key == "generator":
+            if value in GENERATORS:
+                dims.add(GENERATORS[value].dimension)
+            else:
+                known = False
+            continue
+        try:
+            dims.add(_load_entry(key, value, base_dir, loaded).dimension)
+        except _EntryError as exc:
+            problems.append((f"scenarios[{i}].{key}", str(exc)))
+            known = False
+    controllers = data.get("controllers")
+    if known and dims and isinstance(controllers, list):
+        for j, c in enumerate(controllers):
+            name = c.get("name") if isinstance(c, dict) else None
+            if isinstance(name, str) and not any(_runs_on(name, d) for d in dims):
+                problems.append((f"controllers[{j}].name", _cannot_run(name)))
+    return problems
+
+
+def suite_error(source: str, problems: Sequence[Problem]) -> SuiteError:
+    """A :class:`SuiteError`: one ``source: field: message`` line per problem."""
+    lines = [f"{source}: {f}: {m}" if f else f"{source}: {m}" for f, m in problems]
+    text = (
+        lines[0]
+        if len(lines) == 1
+        else (
+            f"{source}: {len(lines)} problems in the suite:\n" + "\n".join("  " + x for x in lines)
+        )
+    )
+    err = SuiteError(text)
+    err.source = source  # type: ignore[attr-defined]
+    err.problems = list(problems)  # type: ignore[attr-defined]
+    return err
+
+
+# --------------------------------------------------------------------------------------
+# runs
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a batch: a pure function of (scenario, controller, overrides, seed).
+
+    Attributes:
+        suite: suite name.
+        scenario: the :class:`~apfnav.scenarios.Scenario`.
+        scenario_hash: ``scenario.scenario_hash()``.
+        controller: controller name.
+        label: the controller's label in reports.
+        overrides: config overrides as :func:`apfnav.simulate` takes them (radians).
+        overrides_table: the overrides as written in the suite (stored as JSON).
+        config_hash: :func:`config_hash` of the controller and ``overrides_table``.
+        seed: the run's seed.
+        straight_m: straight start-goal distance, m.
+    """
+
+    suite: str
+    scenario: Any = field(repr=False)
+    scenario_hash: str
+    controller: str
+    label: str
+    overrides: dict[str, Any]
+    overrides_table: dict[str, Any]
+    config_hash: str
+    seed: int
+    straight_m: float
+
+    @property
+    def key(self) -> tuple[str, str, str, str, int]:
+        """The results store's unique key: (suite, scenario_hash, controller, config_hash,
+        seed)."""
+        return (self.suite, self.scenario_hash, self.controller, self.config_hash, self.seed)
+
+    @property
+    def scenario_name(self) -> str:
+        return str(self.scenario.name)
+
+
+@dataclass(frozen=True, eq=False)
+class Suite:
+    """A validated suite; :meth:`runs` expands it (scenarios generated once, cached).
+
+    ``loaded`` holds the scenarios of its ``builtin`` and ``file`` entries (those loaded
+    by :func:`parse_suite`, then any loaded later): each is loaded once per suite.
+    """
+
+    spec: SuiteSpec
+    source: str
+    base_dir: Path | None = None
+    loaded: _Loaded = field(default_factory=dict, repr=False)
+
+    def _entry(self, entry: ScenarioEntry) -> Any:
+        """The scenario of a ``builtin`` or ``file`` entry (raises :class:`_EntryError`)."""
+        key = "builtin" if entry.builtin is not None else "file"
+        return _load_entry(key, getattr(entry, key), self.base_dir, self.loaded)
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def description(self) -> str:
+        return self.spec.description
+
+    def scenarios(self) -> list[tuple[int, Any, tuple[int, ...]]]:
+        """``(entry index, Scenario, seeds)`` in expansion order.
+
+        Raises:
+            SuiteError: a built-in name or file that does not load, or a generator that
+                cannot produce a world, naming the entry.
+        """
+        return self._scenarios()
+
+    @functools.cache  # noqa: B019 - one cache per (immutable) suite object is intended
+    def _scenarios(self) -> list[tuple[int, Any, tuple[int, ...]]]:
+        from apfnav.scenarios.generators import GENERATORS
+
+        out = []
+        problems: list[Problem] = []
+        default_seeds = _seed_list(self.spec.seeds)
+        for i, entry in enumerate(self.spec.scenarios):
+            seeds = default_seeds if entry.seeds is None else _seed_list(entry.seeds)
+            where = f"scenarios[{i}]"
+            try:
+                if entry.generator is None:
+                    out.append((i, self._entry(entry), seeds))
+                else:
+                    gen = GENERATORS[entry.generator]
+                    base = (entry.seed or 0) * GENERATOR_SEED_STRIDE
+                    for k in range(entry.count or 1):
+                        out.append((i, gen(base + k, **entry.params), seeds))
+            except _EntryError as exc:  # every entry is tried: all problems at once
+                key = "builtin" if entry.builtin is not None else "file"
+                problems.append((f"{where}.{key}", str(exc)))
+            except ConfigError as exc:
+                problems.append((f"{where}.generator", str(exc)))
+        if problems:
+            raise suite_error(self.source, problems)
+        return out
+
+    def planned_runs(self) -> int:
+        """The number of runs :meth:`runs` gives, without generating any scenario (built-in
+        and file scenarios are loaded, once per suite; a scenario listed twice counts twice
+        here)."""
+        from apfnav.scenarios.generators import GENERATORS
+
+        default_seeds = _seed_list(self.spec.seeds)
+        total = 0
+        for entry in self.spec.scenarios:
+            seeds = default_seeds if entry.seeds is None else _seed_list(entry.seeds)
+            if entry.generator is not None:
+                dim, n = GENERATORS[entry.generator].dimension, entry.count or 1
+            else:
+                try:
+                    dim, n = self._entry(entry).dimension, 1
+                except _EntryError:
+                    return len(self.runs())  # raises the error naming the entry
+            ctrls = sum(1 for c in self.spec.controllers if _runs_on(c.name, dim))
+            total += n * ctrls * len(seeds)
+        return total
+
+    def runs(self) -> list[RunSpec]:
+        """The suite's runs, in a deterministic order (see the module docstring).
+
+        Raises:
+            SuiteError: as :meth:`scenarios`, or a controller with no scenario it can run.
+        """
+        return list(self._runs())
+
+    @functools.cache  # noqa: B019
+    def _runs(self) -> tuple[RunSpec, ...]:
+        scenarios = self.scenarios()
+        controllers = [
+            (c, override_kwargs(c.name, c.overrides), config_hash(c.name, c.overrides))
+            for c in self.spec.controllers
+        ]
+        out: list[RunSpec] = []
+        used = [0] * len(controllers)
+        seen: set[tuple] = set()
+        for _, scenario, seeds in scenarios:
+            h = scenario.scenario_hash()
+            straight = float(
+                math.dist(scenario.start_position.tolist(), scenario.goal_position.tolist())
+            )
+            for j, (c, kwargs, ch) in enumerate(controllers):
+                if not _runs_on(c.name, scenario.dimension):
+                    continue
+                used[j] += 1
+                for seed in seeds:
+                    key = (h, c.name, ch, seed)
+                    if key in seen:  # the same scenario listed twice: run it once
+                        continue
+                    seen.add(key)
+                    out.append(
+                        RunSpec(
+                            self.name,
+                            scenario,
+                            h,
+                            c.name,
+                            c.display,
+                            dict(kwargs),
+                            dict(c.overrides),
+                            ch,
+                            int(seed),
+                            straight,
+                        )
+                    )
+        problems = [
+            (f"controllers[{j}].name", _cannot_run(c.name))
+            for j, ((c, _, _), n) in enumerate(zip(controllers, used, strict=True))
+            if n == 0
+        ]
+        if problems:
+            raise suite_error(self.source, problems)
+        return tuple(out)
+
+
+# --------------------------------------------------------------------------------------
+# loading
+# --------------------------------------------------------------------------------------
+
+
+def parse_suite(text: str, source: str = "<string>", base_dir: str | os.PathLike | None = None):
+    """Parse and validate suite TOML ``text``; ``source`` names it in errors; scenario
+    ``file`` entries are relative to ``base_dir`` (default: the current directory)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise suite_error(source, [("", f"invalid TOML syntax: {exc}")]) from None
+    base = Path(base_dir) if base_dir is not None else None
+    problems: list[Problem] = []
+    try:
+        spec = SuiteSpec.model_validate(data)
+    except ValidationError as exc:
+        problems += _problems(exc) + _raw_duplicate_problems(data)
+    loaded: _Loaded = {}
+    problems += _source_problems(data, base, loaded)
+    if problems:  # all of them, each once, in one error
+        raise suite_error(source, list(dict.fromkeys(problems)))
+    return Suite(spec, source, base, loaded)
+
+
+def _builtin_dir():
+    return resources.files("apfnav.experiments.suites").joinpath("builtin")
+
+
+@functools.cache
+def _builtin_index() -> tuple[tuple[str, str], ...]:
+    out = []
+    for entry in _builtin_dir().iterdir():
+        if entry.name.endswith(".toml") and entry.is_file():
+            try:
+                description = str(tomllib.loads(entry.read_text("utf-8")).get("description", ""))
+            except (tomllib.TOMLDecodeError, OSError):  # pragma: no cover - tested
+                description = "(unreadable)"
+            out.append((entry.name[: -len(".toml")], description))
+    return tuple(sorted(out))
+
+
+def builtin_suites() -> dict[str, str]:
+    """Shipped suite name → one-line description."""
+    return dict(_builtin_index())
+
+
+def load_suite(name_or_path: str | os.PathLike[str]) -> Suite:
+    """A shipped suite by name (``"forest-3d"``) or a suite file by path.
+
+    Raises:
+        SuiteError: unknown name (lists the shipped ones), unreadable file, invalid TOML
+            or an invalid suite (naming the file and the field).
+    """
+    if isinstance(name_or_path, str) and name_or_path in builtin_suites():
+        res = _builtin_dir().joinpath(f"{name_or_path}.toml")
+        # a shipped suite's `file` entries are relative to it, like any suite file's (the
+        # package is installed as files, so its folder is a real directory)
+        base = Path(str(_builtin_dir()))
+        return parse_suite(res.read_text("utf-8"), f"suite {name_or_path!r}", base)
+    path = Path(name_or_path)
+    if not path.exists():
+        looks = str(name_or_path).endswith(".toml") or os.sep in str(name_or_path)
+        if not looks:
+            known = list(builtin_suites())
+            raise suite_error(
+                str(name_or_path),
+                [
+                    (
+                        "",
+                        _unknown(str(name_or_path), known, "suite")
+                        + " or give the path of a suite file",
+                    )
+                ],
+            )
+        raise suite_error(str(path), [("", "suite file not found")])
+    if path.is_dir():
+        raise suite_error(str(path), [("", "is a directory, not a suite file")])
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise suite_error(str(path), [("", "not UTF-8 text")]) from None
+    except OSError as exc:
+        raise suite_error(
+            str(path), [("", f"cannot read the file: {exc.strerror or exc}")]
+        ) from None
+    return parse_suite(text, str(path), path.parent)

@@ -1,0 +1,121 @@
+"""The SQLite results store: schema, unique key, errors table, WAL, bad files."""
+
+from __future__ import annotations
+
+import sqlite3
+from types import SimpleNamespace
+
+import pytest
+
+from apfnav.experiments.batch.store import RUN_COLUMNS, ResultStore, StoreError
+from apfnav.sim.metrics import METRIC_KEYS
+
+METRICS = {
+    "success": True,
+    "collided": False,
+    "time_s": 12.5,
+    "path_length_m": 13.0,
+    "energy_index": 2.0,
+    "min_clearance_m": 0.7,
+    "escapes": None,
+}
+
+
+def spec(seed: int = 0, controller: str = "plain", scenario: str = "s1", suite: str = "t"):
+    return SimpleNamespace(
+        suite=suite,
+        scenario=SimpleNamespace(name=scenario, dimension=2),
+        scenario_name=scenario,
+        scenario_hash=f"h-{scenario}",
+        controller=controller,
+        label=controller,
+        config_hash=f"c-{controller}",
+        overrides_table={"w_o": 0.02} if controller == "plain" else {},
+        seed=seed,
+        straight_m=10.0,
+        key=(suite, f"h-{scenario}", controller, f"c-{controller}", seed),
+    )
+
+
+def test_schema_columns_and_unique_key(tmp_path):
+    path = tmp_path / "r.sqlite"
+    with ResultStore(path) as store:
+        cols = store.columns()
+        assert cols[0] == "id"
+        assert tuple(cols[1:]) == RUN_COLUMNS
+        for key in METRIC_KEYS:
+            assert key in cols
+        for key in (
+            "suite",
+            "scenario_hash",
+            "controller",
+            "config_hash",
+            "seed",
+            "outcome",
+            "version",
+            "wall_s",
+            "straight_m",
+        ):
+            assert key in cols
+        assert store.add_run(spec(0), "arrived", METRICS, 0.1)
+        assert not store.add_run(spec(0), "arrived", METRICS, 0.2)  # same key: ignored
+        assert store.add_run(spec(1), "arrived", METRICS, 0.1)
+        assert store.count() == 2
+        assert store.done_keys("t") == {spec(0).key, spec(1).key}
+        assert store.done_keys("other") == set()
+        row = store.rows()[0]
+        assert row["success"] == 1 and row["collided"] == 0 and row["escapes"] is None
+        assert row["overrides"] == '{"w_o": 0.02}'
+        import apfnav
+
+        assert row["version"] == apfnav.__version__
+        assert store.integrity_check() == "ok"
+    con = sqlite3.connect(path)
+    assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    with pytest.raises(sqlite3.IntegrityError):
+        con.execute(
+            "INSERT INTO runs (suite, scenario, scenario_hash, controller, label, config_hash, "
+            "overrides, seed, outcome, straight_m, dimension, version, wall_s, created_at) "
+            "SELECT suite, scenario, scenario_hash, controller, label, config_hash, overrides, "
+            "seed, outcome, straight_m, dimension, version, wall_s, created_at FROM runs LIMIT 1"
+        )
+    con.close()
+
+
+def test_errors_table_and_retry(tmp_path):
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        store.add_error(spec(2), "ValueError: boom", "Traceback ...")
+        store.add_error(spec(2), "ValueError: boom again", "Traceback ...")
+        errs = store.errors()
+        assert len(errs) == 1 and errs[0]["message"] == "ValueError: boom again"
+        assert store.count() == 0
+        assert store.suites() == ["t"]
+        store.add_run(spec(2), "arrived", METRICS, 0.1)  # the retry succeeded
+        assert store.errors() == []
+        assert store.count() == 1
+
+
+def test_reopen_keeps_rows(tmp_path):
+    path = tmp_path / "r.sqlite"
+    with ResultStore(path) as store:
+        store.add_run(spec(0), "arrived", METRICS, 0.1)
+    with ResultStore(path, create=False) as store:
+        assert store.count() == 1
+
+
+def test_bad_files(tmp_path):
+    with pytest.raises(StoreError, match="not found"):
+        ResultStore(tmp_path / "missing.sqlite", create=False)
+    junk = tmp_path / "junk.sqlite"
+    junk.write_text("this is not a database, just text " * 50)
+    with pytest.raises(StoreError, match="not an apfnav results file"):
+        ResultStore(junk)
+    other = tmp_path / "other.sqlite"
+    con = sqlite3.connect(other)
+    con.execute("CREATE TABLE something (x)")
+    con.commit()
+    con.close()
+    with pytest.raises(StoreError, match="no 'runs' table"):
+        ResultStore(other)
+    with pytest.raises(StoreError, match="directory"):
+        ResultStore(tmp_path)
