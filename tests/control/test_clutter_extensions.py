@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from apfnav import AvoidanceController, ControllerConfig
-from apfnav.control.controller import STOP_SPEED, corridor_gap
 from apfnav.control.field import clearance_potential, clearance_repulsion
+from apfnav.control.freeway import corridor_gap
 from apfnav.control.memory import ObstacleMemory
+from apfnav.control.speed import STOP_SPEED
 from apfnav.errors import ConfigError
 from apfnav.experiments.benchmarks.barn import BARN_CONTROLLER, CLUTTER_OVERRIDES
 

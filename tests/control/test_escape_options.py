@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from apfnav import AvoidanceController, ControllerConfig
-from apfnav.control.controller import escape_direction
+from apfnav.control.escape import escape_direction
 from apfnav.errors import ConfigError
 from apfnav.scenarios import load_scenario
 from apfnav.sim.simulate import simulate
@@ -73,16 +73,21 @@ def test_both_weights_count_what_the_escape_runs_into():
     class State:
         velocity = np.array([-1.0, 0.0])  # moving away from the destination
 
-    w_motion = ctrl._motion_weights(on_the_way, dist**2, State())
+    x, ahead = np.zeros(2), np.array([1.0, 0.0])
+    ctrl.memory.add(on_the_way, 0.0, x, ctrl.destination)
+    # escaping, with the direction of motion (the state's velocity) weighed too
+    both = ctrl.obstacles.update(ctrl.memory, x, ctrl.destination, ahead, ahead, 20.0, True,
+                                 State.velocity)
+    w_motion = float(both.weights[0])
     from apfnav.control.weights import obstacle_weights
 
-    p = ctrl._p
+    p = ctrl.config.resolved()
     w_goal = obstacle_weights(
-        on_the_way, dist, np.array([1.0, 0.0]), np.array([1.0, 0.0]), base=ctrl._base_w,
+        on_the_way, dist, ahead, ahead, base=p.w_o * p.reaction_distance**2,
         behind_factor=p.behind_factor, influence=p.influence_distance,
         path_halfwidth=p.path_halfwidth, approach_gain=p.approach_gain,
         approach_distance=p.approach_distance, min_distance=p.min_distance)
-    assert w_motion[0] > 4.0 * w_goal[0]
+    assert w_motion > 4.0 * w_goal[0]
 
 
 @pytest.mark.slow

@@ -12,6 +12,7 @@ import pytest
 from apfnav import AvoidanceController, ControllerConfig
 from apfnav.control import jit
 from apfnav.control.memory import ObstacleMemory
+from apfnav.control.obstacles import CompiledObstacles
 
 numba = pytest.importorskip("numba")
 
@@ -58,7 +59,7 @@ def _commands(on, dim, cfg, seed):
     goal = np.zeros(dim)
     goal[0] = 200.0
     ctrl = AvoidanceController(cfg, goal)
-    assert ctrl._jit is on
+    assert isinstance(ctrl.obstacles, CompiledObstacles) is on
     obstacles = rng.uniform([10] + [-6] * (dim - 1), [190] + [6] * (dim - 1), (60, dim))
     out = []
     x = np.zeros(dim)
@@ -88,8 +89,10 @@ def test_controller_commands_match_numpy(dim, cfg):
 def test_clutter_extensions_stay_on_numpy():
     jit.set_enabled(True)
     cfg = ControllerConfig(sensor_range=5.0, speed_clearance=1.0)
-    assert not AvoidanceController(cfg, np.array([10.0, 0.0]))._jit
-    assert AvoidanceController(ControllerConfig(), np.array([10.0, 0.0]))._jit
+    ctrl = AvoidanceController(cfg, np.array([10.0, 0.0]))
+    assert not isinstance(ctrl.obstacles, CompiledObstacles)
+    ctrl = AvoidanceController(ControllerConfig(), np.array([10.0, 0.0]))
+    assert isinstance(ctrl.obstacles, CompiledObstacles)
 
 
 def test_environment_switch_turns_the_kernels_off():
@@ -111,7 +114,7 @@ def test_memory_and_controller_fix_their_backend_when_constructed():
     jit.set_enabled(True)
     assert not ctrl.memory._jit  # unchanged by the switch
     look = AvoidanceController(ControllerConfig(speed_clearance=1.0), np.array([10.0, 0.0]))
-    assert look.memory._jit and not look._jit  # memory kernels, numpy field pass
+    assert look.memory._jit and not isinstance(look.obstacles, CompiledObstacles)  # memory kernels, numpy field pass
     assert ObstacleMemory(2, 4, 0.5, 10.0, use_jit=False)._jit is False
 
 

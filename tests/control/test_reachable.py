@@ -155,7 +155,7 @@ def test_controller_turns_before_a_wall_the_gradient_meets_head_on():
 
 @pytest.mark.usefixtures("kernel_backend")
 def test_controller_uses_the_field_when_nothing_is_in_reach(monkeypatch):
-    import apfnav.control.controller as controller_module
+    import apfnav.control.descent.reachable as controller_module
 
     def no_paths(*args, **kwargs):
         raise AssertionError("paths predicted with nothing in reach")
@@ -170,7 +170,7 @@ def test_controller_uses_the_field_when_nothing_is_in_reach(monkeypatch):
         a = grad.step(np.zeros(2), far, t).direction
         b = reach.step(np.zeros(2), far, t).direction
         np.testing.assert_allclose(a, b)
-    assert len(reach.memory) == 1 and reach._reach_prev is None
+    assert len(reach.memory) == 1 and reach.descent.previous is None
 
 
 def test_the_choice_is_what_is_commanded_next_and_is_forgotten_when_clear():
@@ -180,13 +180,13 @@ def test_the_choice_is_what_is_commanded_next_and_is_forgotten_when_clear():
     x = np.array([0.0, 0.0, -40.0])
     first = ctrl.step(x, wall, 0.0).direction  # no state: the first step's axis is the field
     np.testing.assert_array_equal(ctrl._last, first)  # "ahead" of the next step
-    assert ctrl._reach_prev is not None
+    assert ctrl.descent.previous is not None
     # far past the wall (forgotten), nothing in reach: the choice is dropped
     ctrl.step(np.array([150.0, 0.0, -40.0]), None, 0.1, moving_state([1.5, 0.0, 0.0]))
-    assert len(ctrl.memory) == 0 and ctrl._reach_prev is None
+    assert len(ctrl.memory) == 0 and ctrl.descent.previous is None
     ctrl.step(x, wall, 0.2)
     ctrl.reset()
-    assert ctrl._reach_prev is None and ctrl._last is None
+    assert ctrl.descent.previous is None and ctrl._last is None
 
 
 def test_no_reachable_choice_in_an_escape():
@@ -200,7 +200,7 @@ def test_no_reachable_choice_in_an_escape():
         cmd = ctrl.step(np.zeros(2), wall, 0.1 * k)
         if cmd.mode == "escape":
             escaped = True
-            assert ctrl._reach_prev is None  # the escape's own direction is commanded
+            assert ctrl.descent.previous is None  # the escape's own direction is commanded
     assert escaped
 
 
@@ -387,22 +387,22 @@ def test_controller_carries_the_turn_it_measured_between_steps():
     wall = np.array([[25.0, y, -40.0] for y in np.linspace(-1.0, 1.0, 3)])
     x0 = np.array([0.0, 0.0, -40.0])
     ctrl.step(x0, wall, 0.0, moving_state([1.5, 0.0, 0.0]))
-    assert ctrl._bend(x0, np.array([1.0, 0.0, 0.0])) is None  # no move since: unknown
+    assert ctrl.descent.bend(x0, np.array([1.0, 0.0, 0.0])) is None  # no move since: unknown
     # 0.15 m later, turned 0.15 / 30 rad to the left: a 30 m left turn
     a = 0.15 / 30.0
     x1 = x0 + np.array([0.15, 0.0, 0.0])
     h1 = np.array([math.cos(a), math.sin(a), 0.0])
-    n, k = ctrl._bend(x1, h1)
+    n, k = ctrl.descent.bend(x1, h1)
     assert k == pytest.approx(1.0 / 30.0, rel=1e-6)
     np.testing.assert_allclose(n, [-math.sin(a), math.cos(a), 0.0], atol=1e-9)
     # a measured turn tighter than the turning radius is capped at it
     x2 = x1 + 0.15 * h1
     h2 = np.array([math.cos(a + 0.05), math.sin(a + 0.05), 0.0])
-    assert ctrl._bend(x2, h2)[1] == pytest.approx(1.0 / cfg.reaction_distance)
+    assert ctrl.descent.bend(x2, h2)[1] == pytest.approx(1.0 / cfg.reaction_distance)
     # a jump of more than 2 m (a reset position, a gap in the steps) is no measurement
-    assert ctrl._bend(x2 + np.array([5.0, 0.0, 0.0]), h2) is None
+    assert ctrl.descent.bend(x2 + np.array([5.0, 0.0, 0.0]), h2) is None
     ctrl.reset()
-    assert ctrl._axis_prev is None
+    assert ctrl.descent.axis_prev is None
 
 
 def test_carry_turn_and_truncate_are_true_or_false():

@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from apfnav.control.controller import Command, _as_detections, _as_vector
+from apfnav.control.base import Command
+from apfnav.control.inputs import as_detections, as_vector
 from apfnav.errors import ConfigError, InputError, unknown_names
 
 __all__ = ["SequentialConfig", "SequentialOperation", "PHASES"]
@@ -127,7 +128,7 @@ class SequentialOperation:
             raise InputError(
                 f"config: expected a SequentialConfig, got {type(self.config).__name__}"
             )
-        self.destination = _as_vector(destination, "destination", 3)
+        self.destination = as_vector(destination, "destination", 3)
         self.dimension = 3
         self.reset()
 
@@ -169,8 +170,8 @@ class SequentialOperation:
         ``w_d`` is NaN (no weights), ``memory_size`` the detections seen this step and
         ``escapes`` the sequences started."""
         cfg = self.config
-        x = _as_vector(position, "position", 3)
-        det = _as_detections(detections, 3)
+        x = as_vector(position, "position", 3)
+        det = as_detections(detections, 3)
         yaw = self._yaw(state)
         seen, balance = self._ahead(x, det, yaw)
         elapsed = t - self._phase_t0

@@ -32,8 +32,9 @@ from numpy.typing import ArrayLike
 
 from apfnav.errors import InputError
 
-__all__ = ["DEFAULT_MIN_DISTANCE", "potential", "gradient", "direction", "repulsion",
-           "repulsion_inverse", "clearance_potential", "clearance_repulsion"]
+__all__ = ["DEFAULT_MIN_DISTANCE", "potential", "gradient", "direction", "attraction",
+           "repulsion", "repulsion_inverse", "clearance_potential", "clearance_repulsion",
+           "clamped_potential"]
 
 DEFAULT_MIN_DISTANCE = 1e-3
 """Radius (m) inside which 1/r is softened; see the module docstring."""
@@ -140,6 +141,22 @@ def gradient(
     return g
 
 
+def attraction(offset: np.ndarray, distance: float, w_d: float, min_distance: float) -> np.ndarray:
+    """The destination's term of ``-grad P`` (eq. 2) from precomputed geometry (hot path).
+
+    Args:
+        offset: (D,) destination minus vehicle position, m.
+        distance: its norm, m.
+        w_d: destination weight (already adapted, see :mod:`apfnav.control.weights`).
+        min_distance: the distance is clamped here, m.
+
+    Returns:
+        (D,) ``w_d (x_d - x) / max(r_d, min_distance)^3``: towards the destination, 1/m^2.
+    """
+    rc = max(distance, min_distance)
+    return (w_d / (rc * rc * rc)) * offset
+
+
 def repulsion(
     offsets: np.ndarray, distances: np.ndarray, w_o: np.ndarray, min_distance: float
 ) -> np.ndarray:
@@ -219,6 +236,35 @@ def clearance_repulsion(
     inv = 1.0 / s
     mag = w_o * np.maximum(inv - 1.0 / reach, 0.0) * inv * inv
     return -((mag / r)[:, None] * offsets).sum(axis=0)
+
+
+def clamped_potential(
+    points: np.ndarray,
+    obstacles: np.ndarray,
+    weights: np.ndarray,
+    destination: np.ndarray,
+    w_d: float,
+    min_distance: float,
+    law: str = "inverse",
+    body_radius: float = 0.0,
+    reach: float = np.inf,
+) -> np.ndarray:
+    """Eq. 3 at each of ``points`` (K, D) with ``1/r`` clamped as ``1/max(r, min_distance)``
+    (the form the descents score candidate end points with), 1/m.
+
+    ``obstacles`` (M, D) with ``weights`` (M,); ``law = "clearance"`` uses
+    :func:`clearance_potential` (``body_radius``, ``reach``) for the obstacle terms.
+    """
+    rel = points - destination
+    P = -w_d / np.maximum(np.sqrt(np.einsum("kd,kd->k", rel, rel)), min_distance)
+    if obstacles.shape[0]:
+        dy = points[:, None, :] - obstacles[None, :, :]  # (K, M, D)
+        r = np.sqrt(np.einsum("kmd,kmd->km", dy, dy))
+        if law == "clearance":
+            P = P + clearance_potential(r, body_radius, reach, min_distance) @ weights
+        else:
+            P = P + (1.0 / np.maximum(r, min_distance)) @ weights
+    return P
 
 
 def direction(vector: np.ndarray, fallback: np.ndarray) -> np.ndarray:

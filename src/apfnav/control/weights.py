@@ -40,7 +40,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["goal_weight", "obstacle_weights", "WeightKernel", "APPROACH_CAP"]
+__all__ = ["goal_weight", "destination_weight", "obstacle_weights", "WeightKernel",
+           "APPROACH_CAP"]
 
 APPROACH_CAP = 10.0
 """Upper bound of ``d_a / r - 1`` in the approach factor."""
@@ -50,6 +51,19 @@ def goal_weight(distance_to_goal: float, w_d: float, near_goal_distance: float) 
     """Nominal destination weight ``w_d * max(r_d, near_goal_distance)^2`` (m^2)."""
     r = distance_to_goal if distance_to_goal > near_goal_distance else near_goal_distance
     return w_d * r * r
+
+
+def destination_weight(distance_to_goal: float, w_d: float, near_goal_distance: float,
+                       adapt: bool, sensor_range: float, escape_factor: float | None) -> float:
+    """This step's destination weight (m^2): :func:`goal_weight` when ``adapt``, else the
+    fixed ``w_d * sensor_range^2``; times ``escape_factor`` during an escape (None
+    otherwise)."""
+    w = goal_weight(distance_to_goal, w_d, near_goal_distance) if adapt else (
+        w_d * sensor_range**2
+    )
+    if escape_factor is not None:
+        w *= escape_factor
+    return w
 
 
 def obstacle_weights(

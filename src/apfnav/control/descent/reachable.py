@@ -51,10 +51,16 @@ import math
 import numpy as np
 
 from apfnav.control import jit
+from apfnav.control.config import ResolvedConfig
 from apfnav.control.deadlock import perpendicular_basis
+from apfnav.control.descent.base import StepGeometry
+from apfnav.control.memory import ObstacleMemory
+from apfnav.control.motion import body_axis
+from apfnav.control.weights import WeightKernel
 
-__all__ = ["ELEVATIONS_DEG", "MAX_SPACING", "PATH_SAMPLES", "TIE_BREAK",
-           "candidate_directions", "path_costs", "path_samples", "predicted_paths"]
+__all__ = ["ELEVATIONS_DEG", "MAX_SPACING", "PATH_SAMPLES", "TIE_BREAK", "Reachable",
+           "candidate_directions", "path_costs", "path_samples",
+           "predicted_paths"]
 
 ELEVATIONS_DEG = (-20.0, -10.0, 0.0, 10.0, 20.0)
 """Elevations of the 3D candidate directions, deg (within a torpedo AUV's pitch limits)."""
@@ -337,3 +343,124 @@ def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
         cost = cost + (TIE_BREAK * w_d) * np.arccos(np.clip(directions @ heading, -1.0, 1.0))
     return cost
 
+
+
+class Reachable:
+    """The reachable descent (module docstring), as a descent of
+    :class:`apfnav.AvoidanceController`.
+
+    The field, the memory, the weights and the deadlock detector run as for eq. 4; in
+    track mode the commanded direction is then the candidate (or the field's own direction)
+    whose predicted path, an arc of radius ``reaction_distance`` after ``reach_delay``
+    metres, costs least (:func:`path_costs`). Each stored coordinate within
+    ``reach_horizon + reach_clearance`` counts in eq. 1 with this step's weight; the sensed,
+    confirmed ones also in the clearance barrier. With no sensed, confirmed coordinate that
+    near, and throughout an escape (Figure 3's direction is commanded as it is), the
+    field's direction is commanded.
+    """
+
+    needs_free_way = False
+
+    def __init__(self, p: ResolvedConfig, destination: np.ndarray, memory: ObstacleMemory,
+                 weights: WeightKernel) -> None:
+        self._p = p
+        self._destination = destination
+        self._memory = memory
+        self._weights = weights
+        dimension = destination.shape[0]
+        # the fixed candidates, and a last row for this step's field direction
+        cands = candidate_directions(dimension, p.reach_headings)
+        self._cands = np.vstack([cands, np.zeros((1, dimension))])
+        self._samples = path_samples(p.reach_horizon)
+        reach = p.reach_horizon + p.reach_clearance  # m: what the paths can come near
+        self._reach2 = reach * reach
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the last choice and the vehicle's last axis."""
+        self.previous: np.ndarray | None = None
+        """The last choice (None after an escape or with nothing near)."""
+        self.axis_prev: tuple[np.ndarray, np.ndarray] | None = None
+        """Position and unit axis of the vehicle at the last scored step."""
+
+    def begin(self, s: StepGeometry) -> None:
+        """Nothing to prepare."""
+
+    def track(self, v: np.ndarray, s: StepGeometry) -> np.ndarray:
+        """``v`` as it is (the descent acts in :meth:`refine`)."""
+        return v
+
+    def escaping(self, v: np.ndarray, s: StepGeometry) -> np.ndarray:
+        """``v`` as it is: Figure 3's direction is commanded as it is."""
+        return v
+
+    def refine(self, d: np.ndarray, s: StepGeometry, tracking: bool,
+               stored: int) -> np.ndarray:
+        """The best candidate in track mode with coordinates stored, else ``d``."""
+        if not (tracking and stored):
+            self.previous = None
+            return d
+        return self._direction(s.x, d, s.state, s.heading, s.g, s.w_d, s.last)
+
+    def _direction(self, x: np.ndarray, d: np.ndarray, state: object | None,
+                   heading: np.ndarray, g: np.ndarray, w_d: float,
+                   last: np.ndarray | None) -> np.ndarray:
+        """The direction (class docstring); ``d`` (the field's) if no sensed, confirmed
+        coordinate is within reach. ``heading``, ``g``: "ahead" and the goal direction of
+        this step's weights; ``w_d``: this step's destination weight; ``last``: the
+        previous step's command (the vehicle's axis when ``state`` has no velocity)."""
+        p = self._p
+        mem = self._memory
+        off = mem.offsets_from(x)
+        d2 = np.einsum("md,md->m", off, off)
+        near = d2 < self._reach2
+        virtual = mem.virtual
+        sensed = near & ~virtual
+        if p.confirm_hits > 1:
+            sensed &= mem.counts >= p.confirm_hits
+        if not sensed.any():
+            self.previous = None
+            return d
+        keep = sensed | (near & virtual)  # virtual points push, but need no clearance
+        off, d2 = off[keep], d2[keep]
+        w = self._weights(d2, off @ heading, off @ g)[0] * mem.gains[keep]
+        clearance = np.where(virtual[keep], 0.0, p.reach_clearance)
+        U = self._cands
+        U[-1] = d
+        h = body_axis(state, last if last is not None else d)
+        bend = self.bend(x, h) if p.reach_carry_turn else None
+        paths = predicted_paths(h, U, p.reaction_distance, p.reach_horizon, p.reach_delay,
+                                self._samples, bend)
+        cost = path_costs(
+            paths, U, off, x, self._destination, goal_weight=w_d, w_d=p.w_d,
+            min_distance=p.min_distance, weight=w,
+            body_radius=p.body_radius, clearance=clearance, barrier=p.reach_barrier,
+            inertia=p.reach_inertia, vertical_cost=p.reach_vertical_cost,
+            previous=self.previous, field=d, heading=h, truncate=p.reach_truncate,
+            compiled=mem.uses_jit,
+        )
+        choice = U[int(np.argmin(cost))].copy()
+        self.previous = choice
+        return choice
+
+    def bend(self, x: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, float] | None:
+        """The turn the vehicle is in: (unit normal to ``h`` towards which it turns,
+        curvature 1/m, at most 1 / ``reaction_distance``) from its axis at the last call,
+        if that was at most 2 m ago; None when straight or unknown."""
+        prev, self.axis_prev = self.axis_prev, (x.copy(), h.copy())
+        if prev is None:
+            return None
+        moved = x - prev[0]
+        dist = float(np.sqrt(moved @ moved))
+        if not 1e-6 < dist <= 2.0:
+            return None
+        c = float(np.clip(h @ prev[1], -1.0, 1.0))
+        ang = math.acos(c)
+        if ang < 1e-6:
+            return None
+        v = h - prev[1]
+        v -= (v @ h) * h
+        nv = float(np.sqrt(v @ v))
+        if nv < 1e-12:
+            return None
+        return v / nv, min(ang / dist, 1.0 / self._p.reaction_distance)
