@@ -114,7 +114,8 @@ def test_memory_and_controller_fix_their_backend_when_constructed():
     jit.set_enabled(True)
     assert not ctrl.memory._jit  # unchanged by the switch
     look = AvoidanceController(ControllerConfig(speed_clearance=1.0), np.array([10.0, 0.0]))
-    assert look.memory._jit and not isinstance(look.obstacles, CompiledObstacles)  # memory kernels, numpy field pass
+    # memory kernels, numpy field pass
+    assert look.memory._jit and not isinstance(look.obstacles, CompiledObstacles)
     assert ObstacleMemory(2, 4, 0.5, 10.0, use_jit=False)._jit is False
 
 
