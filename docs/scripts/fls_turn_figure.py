@@ -1,7 +1,7 @@
 """Draw docs/images/fls_turn_pillars.png: one forward-looking-sonar pillar world of the
 forest-3d suite flown with the paper's gradient descent (the AUV set), the reachable
 descent, and the reachable descent carrying the present turn (the FLS set the world
-carries, its default; README, "Experiments at scale").
+carries, its default; docs/experiments.md, "Carrying the present turn").
 
     python docs/scripts/fls_turn_figure.py [OUT.png]
 """

@@ -16,6 +16,7 @@ from typing import Any
 
 from apfnav.control.config import ControllerConfig
 from apfnav.control.controller import AvoidanceController, Command, PlainPotential
+from apfnav.control.profiles import SensorProfile, VehicleProfile
 from apfnav.errors import ApfnavError, ConfigError, InputError, ScenarioError
 
 __version__ = "0.1.0"
@@ -25,6 +26,8 @@ __all__ = [
     "PlainPotential",
     "ControllerConfig",
     "Command",
+    "VehicleProfile",
+    "SensorProfile",
     "ApfnavError",
     "ConfigError",
     "InputError",
@@ -36,7 +39,7 @@ __all__ = [
 
 _LAZY = {
     "load_scenario": ("apfnav.scenarios", "load_scenario"),
-    "simulate": ("apfnav.sim.simulate", "simulate"),
+    "simulate": ("apfnav.scenarios.run", "simulate"),
 }
 
 

@@ -14,7 +14,7 @@ def main() -> int:
     except ImportError as exc:
         missing = getattr(exc, "name", None) or str(exc)
         print(f"error: the command needs the 'cli' extra ({missing} is not "
-              "installed): pip install 'apfnav[cli]'", file=sys.stderr)
+              "installed): pip install '.[cli]' (from the apfnav checkout)", file=sys.stderr)
         return 2
     return cli_main()
 

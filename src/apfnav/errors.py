@@ -6,6 +6,9 @@ also subclasses the matching built-in error, so ``except ValueError`` keeps work
 
 from __future__ import annotations
 
+import difflib
+import importlib
+
 __all__ = [
     "ApfnavError",
     "ConfigError",
@@ -47,8 +50,6 @@ def unknown_names(unknown, valid, noun: str = "parameter") -> str:
     ``unknown`` and ``valid`` are iterables of names (``valid`` in the order to list them);
     the closest valid name comes from :func:`difflib.get_close_matches`.
     """
-    import difflib
-
     valid = list(valid)
     parts = []
     for name in unknown:
@@ -60,11 +61,10 @@ def unknown_names(unknown, valid, noun: str = "parameter") -> str:
 
 def require(module: str, extra: str):
     """Import ``module`` or raise :class:`MissingExtraError` naming the pip extra."""
-    import importlib
-
     try:
         return importlib.import_module(module)
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise MissingExtraError(
-            f"{module!r} is not installed; install it with: pip install 'apfnav[{extra}]'"
+            f"{module!r} is not installed; install it with: pip install '.[{extra}]' "
+            f"(from the apfnav checkout)"
         ) from exc

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import datetime
 import errno
 import json
 import math
@@ -30,6 +31,10 @@ import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+
+from apfnav.errors import require
 
 __all__ = [
     "atomic_path",
@@ -146,12 +151,8 @@ def write_rows_csv(
 
 def write_parquet(path: str | os.PathLike[str], columns: Mapping[str, Any]) -> Path:
     """Write named columns as a Parquet file atomically (needs ``pyarrow``)."""
-    from apfnav.errors import require
-
     pa = require("pyarrow", "cli")
     pq = require("pyarrow.parquet", "cli")
-    import numpy as np
-
     arrays = {}
     for name, col in columns.items():
         arr = np.asarray(col)
@@ -200,9 +201,7 @@ def write_manifest(
 ) -> Path:
     """Write :data:`MANIFEST` in ``out_dir`` (atomically): the apfnav version, the command
     and its options, the time (UTC) and the ``files`` this run wrote (relative names)."""
-    import datetime
-
-    from apfnav import __version__
+    from apfnav import __version__  # the package root (it loads the controller): lazily
 
     root = Path(out_dir)
     names = list(dict.fromkeys(_relative(f, root) for f in files))

@@ -350,12 +350,12 @@ def test_field_3d_slice_default_name(files, tmp_path, capsys, monkeypatch):
 ])
 def test_field_z_must_be_finite_and_within_the_scenario(files, z, words, tmp_path, capsys,
                                                         monkeypatch):
-    import apfnav.sim.simulate
+    import apfnav.plots.field
 
     def no_simulation(*a, **k):  # the check comes before any simulation
         raise AssertionError("simulated")
 
-    monkeypatch.setattr(apfnav.sim.simulate, "simulate", no_simulation)
+    monkeypatch.setattr(apfnav.plots.field, "simulate", no_simulation)
     out = tmp_path / "f.png"
     assert main(["field", str(files["3d"]), f"--z={z}", "--out", str(out)]) == 2
     line = one_line_error(capsys)

@@ -13,7 +13,7 @@ def test_missing_cli_extra_is_one_line_exit_2():
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 2
-    assert "pip install 'apfnav[cli]'" in p.stderr
+    assert "pip install '.[cli]'" in p.stderr
     assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1
 
 

@@ -17,7 +17,7 @@ from apfnav.control.descent.reachable import (
     predicted_paths,
 )
 from apfnav.errors import ConfigError
-from apfnav.sim.simulate import simulate
+from apfnav.scenarios.run import simulate
 
 COSTS = dict(goal_weight=1e4, w_d=1.0, min_distance=0.01, weight=100.0, body_radius=0.5,
              clearance=4.0, barrier=10.0, inertia=0.0, vertical_cost=0.0, previous=None)

@@ -16,11 +16,11 @@ from apfnav.experiments.reproduce import (
     ROW_KEYS,
     RUNS,
     Claim,
-    reproduce,
     results_markdown,
     results_table_markdown,
     verdicts,
 )
+from apfnav.plots.reproduce import reproduce
 
 
 @pytest.fixture(scope="module")

@@ -285,4 +285,4 @@ def test_missing_pydantic_names_the_extra():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.startswith("MissingExtraError")
-    assert "apfnav[sim]" in out.stdout
+    assert "'.[sim]'" in out.stdout

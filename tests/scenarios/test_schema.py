@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import dataclasses
 import math
 import re
 import subprocess
@@ -447,7 +446,7 @@ def test_unknown_key_in_a_table_is_named():
             "obstacles[0].radius",
             "expected a number, got string 'big'",
         ),
-        ({"dt": True}, "dt", "expected a number, got boolean True"),
+        ({"dt": True}, "dt", "expected a number, got boolean true"),
         ({"dimension": 3.0}, "dimension", "expected an integer, got float 3.0"),
         ({"start.position": [0, "a", -40]}, "start.position[1]", "expected a number"),
         ({"start.position": 5}, "start.position", "expected an array of numbers"),
@@ -530,13 +529,28 @@ def test_controller_overrides_are_validated_against_controller_config():
     assert built.w_o == 0.1
 
 
+@pytest.mark.parametrize("name", ["vertical-3d", "horizontal-3d", "deadlock-2d"])
+def test_controller_config_is_the_one_the_simulator_uses(name):
+    from apfnav.scenarios import load_scenario
+    from apfnav.sim.simulate import make_controller
+
+    scenario = load_scenario(name)
+    built = scenario.controller_config()
+    assert built == make_controller("potential", scenario).config
+    assert built.sensor_range == scenario.sensor.range
+    if scenario.vehicle.model == "auv":  # the vehicle's facts, not the defaults
+        assert built.sensor_range == 30.0
+        assert built.reaction_distance == pytest.approx(20.8, abs=0.1)
+    assert scenario.controller_config({"w_o": 0.7}).w_o == 0.7
+
+
 def test_unknown_controller_key_lists_the_valid_ones():
     config = pytest.importorskip("apfnav.control.controller").ControllerConfig
     _, problems = problems_of(updated(base(), {"controller": {"w_oo": 0.1}}))
     msg = problems["controller.w_oo"]
     assert "did you mean 'w_o'" in msg
-    for f in dataclasses.fields(config):
-        assert f.name in msg
+    for key in config.file_keys():
+        assert key in msg
 
 
 def test_bad_controller_value_carries_the_config_error():

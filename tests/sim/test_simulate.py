@@ -107,6 +107,24 @@ def test_builtin_name_accepted_and_trajectory_table_written(tmp_path):
     assert len(path.read_text().splitlines()) == len(r.trajectory) + 1
 
 
+def test_names_are_resolved_above_the_loop():
+    """``apfnav.simulate`` (the scenarios layer) loads a name or a path, then runs the loop;
+    the loop itself (the sim layer) takes a Scenario and says where names are taken."""
+    from apfnav.errors import ScenarioError
+    from apfnav.scenarios.run import simulate as by_name
+    from apfnav.sim.simulate import simulate as loop
+
+    assert apfnav.simulate is by_name
+    with pytest.raises(ConfigError, match=r"expected a Scenario \(apfnav.simulate also takes"):
+        loop("deadlock-2d", "plain")
+    with pytest.raises(ScenarioError, match="no built-in scenario or file named 'nope'"):
+        apfnav.simulate("nope")
+    scn = parse_scenario(FREE_2D)
+    a, b = loop(scn, "plain", 2), by_name(scn, "plain", 2)
+    assert a.outcome == b.outcome and np.array_equal(a.trajectory.position,
+                                                     b.trajectory.position)
+
+
 @pytest.mark.parametrize("name", ["vertical-3d", "horizontal-3d"])
 def test_confirmation_filter_rides_out_false_echoes(name):
     from apfnav.scenarios import load_scenario

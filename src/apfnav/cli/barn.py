@@ -26,7 +26,7 @@ from typing import Annotated
 
 import typer
 
-from apfnav.cli.batch import _fail, run_suite
+from apfnav.cli.batch import fail, run_standalone, run_suite
 from apfnav.cli.common import check_out_dir, check_results_file, finish_out_dir
 from apfnav.errors import ApfnavError, ConfigError
 
@@ -58,7 +58,8 @@ def barn(
         str,
         typer.Option("--controllers", "-c",
                      help="Comma-separated controller labels: potential (the paper's "
-                          "logic), potential-clutter (with the clutter extensions), plain."),
+                          "logic), potential-clutter (with the clutter extensions), plain, "
+                          "or another registered controller or package.module:factory."),
     ] = _DEFAULT_CONTROLLERS,
     seeds: Annotated[
         str, typer.Option("--seeds", help="Seeds of the LiDAR noise: 0, 0-4 or 0,3.")
@@ -91,7 +92,7 @@ def barn(
     try:
         suite = barn_suite(worlds, controllers, parse_seeds(seeds))
     except ApfnavError as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     run_suite(suite, db, workers=workers, dask=dask, quiet=quiet)
     with ResultStore(db, create=False) as store:
         rows = store.rows(suite.name)
@@ -132,16 +133,16 @@ def barn_report(
     if controllers is not None:
         labels = [c.strip() for c in controllers.split(",") if c.strip()]
     if limit is not None and limit < 0:
-        raise _fail(ConfigError(f"--limit: expected an integer >= 0, got {limit}"))
+        raise fail(ConfigError(f"--limit: expected an integer >= 0, got {limit}"))
     if workers is not None and workers < 0:
-        raise _fail(ConfigError(f"--workers: expected an integer >= 0, got {workers}"))
+        raise fail(ConfigError(f"--workers: expected an integer >= 0, got {workers}"))
     try:
         check_results_file(db)
         check_out_dir(out)
         rep = write_barn_report(db, out, gallery=gallery, labels=labels, limit=limit,
                                 workers=workers)
     except (ApfnavError, OSError) as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     typer.echo(rep.markdown, nl=False)
     manifest = finish_out_dir(out, rep.files, "apfnav barn-report", {
         "db": db, "gallery": gallery, "controllers": labels, "limit": limit})
@@ -156,8 +157,6 @@ def register(app: typer.Typer) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Stand-alone entry point (``python -m apfnav.cli.barn``); the exit status."""
-    from apfnav.cli.batch import run_standalone
-
     return run_standalone(register, "apfnav on the BARN benchmark.", argv)
 
 

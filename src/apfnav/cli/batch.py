@@ -29,11 +29,12 @@ from apfnav.cli.common import (
 )
 from apfnav.errors import ApfnavError
 
-__all__ = ["batch", "main", "register", "report", "run_suite"]
+__all__ = ["batch", "fail", "main", "register", "report", "run_standalone", "run_suite"]
 
 
-def _fail(exc: BaseException) -> typer.Exit:
-    """Print ``exc`` (``error: ...``, one line per problem); the exit to raise."""
+def fail(exc: BaseException) -> typer.Exit:
+    """Print ``exc`` (``error: ...``, one line per problem, see :mod:`apfnav.cli.common`);
+    the :class:`typer.Exit` (status 2) to raise. The batch and benchmark commands share it."""
     for line in error_lines(exc):
         typer.echo(f"error: {line}", err=True)
     return typer.Exit(EXIT_USAGE)
@@ -76,7 +77,7 @@ def run_suite(suite: Any, db: Path, *, workers: int | None, dask: str | None,
     try:
         summary = run_batch(suite, db, workers=workers, dask=dask, progress=not quiet)
     except ApfnavError as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     except KeyboardInterrupt as exc:
         try:
             with ResultStore(db, create=False) as store:
@@ -124,7 +125,7 @@ def report(
         check_out_dir(out)
         rep = write_report(db, out, reference=reference)
     except (ApfnavError, OSError) as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     typer.echo(rep.table, nl=False)
     if rep.errors:
         typer.echo(f"{rep.errors} run(s) raised an error; see {out / 'report.md'}", err=True)

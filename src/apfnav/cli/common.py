@@ -21,9 +21,13 @@ from __future__ import annotations
 import os
 import re
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from apfnav.errors import ApfnavError, ConfigError
+from apfnav.io import leftover_files, read_manifest, write_manifest
 
 __all__ = [
     "EXIT_INTERNAL",
@@ -168,8 +172,6 @@ def _command_path(exc: BaseException, command: Any, argv: Sequence[str] | None,
 
 def run_command(command: Any, argv: Sequence[str] | None = None, prog: str = "apfnav") -> int:
     """Run a click command built by typer; the exit status (never raises on a mistake)."""
-    from apfnav.errors import ApfnavError
-
     args = list(argv) if argv is not None else sys.argv[1:]
     try:
         rv = command.main(args=args, prog_name=prog, standalone_mode=False)
@@ -205,8 +207,6 @@ def run_command(command: Any, argv: Sequence[str] | None = None, prog: str = "ap
 
 
 def _bad_parameter(option: str, message: str) -> Exception:
-    from apfnav.errors import ConfigError
-
     return ConfigError(f"{option}: {message}")
 
 
@@ -216,8 +216,6 @@ def check_out_dir(path: Path, option: str = "--out") -> None:
     Raises:
         ConfigError: naming ``option`` and the path (a file, or not writable).
     """
-    import tempfile
-
     if path.exists() and not path.is_dir():
         raise _bad_parameter(option, f"{path}: expected a directory, got a file")
     try:
@@ -236,7 +234,7 @@ def check_results_file(path: Path) -> None:
     Raises:
         StoreError: ``path`` is missing, a directory, or not a results file.
     """
-    from apfnav.experiments.batch.store import ResultStore
+    from apfnav.experiments.batch.store import ResultStore  # not at start-up: sqlite3, numpy
 
     ResultStore(path, create=False).close()
 
@@ -259,8 +257,6 @@ def finish_out_dir(out: Path, files: Sequence[Any], command: str,
     in the results, say); other files only a one-line note with their number. With
     ``echo``, ``wrote <manifest>`` is printed first.
     """
-    from apfnav.io import leftover_files, read_manifest, write_manifest
-
     previous = read_manifest(out)
     manifest = write_manifest(out, files, command=command, options=options)
     if echo:

@@ -75,24 +75,53 @@ def _note(message: str) -> None:
     print(message, file=sys.stderr)
 
 
-def _controllers() -> dict[str, str]:
-    from apfnav.sim.simulate import CONTROLLERS
+def _controllers() -> tuple[str, ...]:
+    from apfnav.sim.controllers import names
 
-    return CONTROLLERS
+    return names()
+
+
+def _user_modules_importable() -> None:
+    """A user's ``package.module:factory`` is imported from the Python path; the current
+    directory is searched last (as ``python -m`` would), so a module beside the user's
+    files works from the console script too."""
+    import os
+
+    cwd = os.getcwd()
+    if cwd not in sys.path and "" not in sys.path:
+        sys.path.append(cwd)
 
 
 def _check_controller(name: str, option: str = "--controller", dimension: int | None = None
                       ) -> str:
-    known = _controllers()
-    if name not in known:
+    """``name`` if it is a registered controller or a ``package.module:factory`` that
+    imports (and runs in ``dimension``, when given); else a usage error."""
+    from apfnav.errors import ConfigError
+    from apfnav.sim.controllers import resolve
+
+    if ":" not in name and name not in _controllers():
         raise typer.BadParameter(
-            f"expected one of {', '.join(known)}, got {name!r}", param_hint=f"'{option}'"
-        )
-    if name == "sequential" and dimension is not None and dimension != 3:
+            f"expected one of {', '.join(_controllers())} or package.module:factory, "
+            f"got {name!r}", param_hint=f"'{option}'")
+    try:
+        entry = resolve(name)
+    except ConfigError as exc:
+        raise typer.BadParameter(str(exc).removeprefix("controller: "),
+                                 param_hint=f"'{option}'") from None
+    if dimension is not None and not entry.supports(dimension):
+        need = " or ".join(f"{d}D" for d in entry.dimensions)
         raise typer.BadParameter(
-            f"'sequential' moves up and down and needs a 3D scenario, got a {dimension}D one",
+            f"{name!r} needs a {need} scenario, got a {dimension}D one",
             param_hint=f"'{option}'")
     return name
+
+
+def _default_reference(dimension: int) -> str:
+    """The registered reference of highest rank that runs in ``dimension`` (sequential in
+    3D, plain in 2D)."""
+    from apfnav.sim.controllers import get, reference_order
+
+    return next(n for n in reference_order() if get(n).supports(dimension))
 
 
 def _load(scenario: str):
@@ -186,6 +215,7 @@ def _root(
                                           help="Print the version and exit.")] = False,
 ) -> None:
     """Potential-method obstacle avoidance (apfnav)."""
+    _user_modules_importable()
 
 
 @app.command("scenarios")
@@ -230,7 +260,8 @@ def validate_cmd(
 def run_cmd(
     scenario: Annotated[str, typer.Argument(help="Built-in scenario name or TOML file.")],
     controller: Annotated[str, typer.Option(
-        "--controller", "-c", help="potential, sequential (3D only) or plain.")] = "potential",
+        "--controller", "-c", help="potential, sequential (3D only), plain, another "
+        "registered controller, or a user's package.module:factory.")] = "potential",
     seed: Annotated[int, typer.Option(min=0, help="Seed of the sensor's randomness.")] = 0,
     out: Annotated[Path | None, typer.Option(
         help="Write trajectory.csv, trajectory.parquet, metrics.json, path.png (and "
@@ -283,8 +314,8 @@ def _compare_table(results: list[Any]):
 def compare_cmd(
     scenario: Annotated[str, typer.Argument(help="Built-in scenario name or TOML file.")],
     controllers: Annotated[str | None, typer.Option(
-        help="Comma-separated controllers (default: potential,sequential in 3D, "
-             "potential,plain in 2D).")] = None,
+        help="Comma-separated controllers: registered names or package.module:factory "
+             "(default: potential,sequential in 3D, potential,plain in 2D).")] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the sensor's randomness.")] = 0,
     out: Annotated[Path | None, typer.Option(
         help="Write compare.png (paths), time.png, energy.png and compare.csv here.")] = None,
@@ -295,7 +326,7 @@ def compare_cmd(
 
     sc = _load(scenario)
     if controllers is None:
-        names = ["potential", "sequential"] if sc.dimension == 3 else ["potential", "plain"]
+        names = ["potential", _default_reference(sc.dimension)]
     else:
         names = [c.strip() for c in controllers.split(",") if c.strip()]
         if not names:
@@ -371,7 +402,7 @@ def reproduce_cmd(
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
-    from apfnav.experiments.reproduce import reproduce
+    from apfnav.plots.reproduce import reproduce
 
     check_out_dir(out)
     with Progress(TextColumn("{task.description:<40}"), BarColumn(),
@@ -403,6 +434,9 @@ def _register_extensions() -> None:
     from apfnav.cli.batch import register as register_batch
 
     register_batch(app)
+    from apfnav.cli.identify import register as register_identify
+
+    register_identify(app)
     try:
         from apfnav.cli.barn import register as register_barn
     except ImportError:  # pragma: no cover - the benchmark package is optional

@@ -5,17 +5,26 @@ Lengths are metres, times seconds. Length parameters left at ``None`` are derive
 detection range as what a weighting design must consider), so one parameter set scales
 from a 10 m 2D test to a 30 m sonar. :meth:`ControllerConfig.resolved` gives the values in
 force.
+
+Options of one feature go together (:data:`FEATURES`): a setting of a feature that is off
+(``reach_horizon`` with ``descent = "gradient"``) is an error, never ignored. In a file's
+``[controller]`` table they are written in sub-tables, ``descent = { kind = "reachable",
+horizon = 65 }`` and ``speed = { clearance = 1.5 }`` (:func:`flatten_table`,
+:data:`DESCENT_TABLE`, :data:`SPEED_TABLE`); named sets are in :mod:`apfnav.presets`.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 from apfnav.errors import ConfigError, unknown_names
 
-__all__ = ["CHOICES", "ControllerConfig", "ResolvedConfig", "DERIVED_FROM_SENSOR_RANGE"]
+__all__ = ["CHOICES", "DESCENT_TABLE", "FEATURES", "SPEED_TABLE", "ControllerConfig",
+           "flatten_table", "merge_tables", "nested_table", "ResolvedConfig",
+           "DERIVED_FROM_SENSOR_RANGE"]
 
 DERIVED_FROM_SENSOR_RANGE: dict[str, float] = {
     "reaction_distance": 0.1,
@@ -250,6 +259,63 @@ class ControllerConfig:
                 raise ConfigError(
                     f"{f.name}: expected a value in {lo_s}{lo:g}, {hi:g}{hi_s}, got {value!r}"
                 )
+        if type(self) is ControllerConfig:  # a resolved config has its lengths filled in
+            self._check_features()
+
+    def _check_features(self) -> None:
+        """Every parameter set away from its default is read by a feature that is on."""
+        defaults = _DEFAULTS
+        for feature, names in FEATURES.items():
+            if _feature_on(self, feature):
+                continue
+            for name in names:
+                if getattr(self, name) != defaults[name]:
+                    want = ("speed_clearance > 0" if feature == "speed"
+                            else f"descent = {feature!r}")
+                    raise ConfigError(
+                        f"{name}: read only with {want} (descent is {self.descent!r}, "
+                        f"speed_clearance {self.speed_clearance:g}; in a file: "
+                        f"{_file_name(name)}), got {getattr(self, name)!r}"
+                    )
+        if (self.speed_margin != defaults["speed_margin"] and self.descent != "lookahead"
+                and self.speed_clearance <= 0.0):
+            raise ConfigError(
+                f"speed_margin: read only with descent = 'lookahead' or speed_clearance > 0, "
+                f"got {self.speed_margin!r}"
+            )
+
+    @classmethod
+    def file_keys(cls) -> list[str]:
+        """The keys of a file's ``[controller]`` table (:func:`flatten_table`)."""
+        return [f.name for f in fields(cls) if f.init and f.name not in _GROUPED] + [
+            "descent", "speed"]
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any]) -> ControllerConfig:
+        """The configuration of a file's ``[controller]`` table (:func:`flatten_table`)."""
+        return cls(**flatten_table(table))
+
+    @classmethod
+    def table_kwargs(cls, table: Mapping[str, Any]) -> dict[str, Any]:
+        """A file's ``[controller]`` table as validated keyword arguments (flat names)."""
+        kwargs = flatten_table(table)
+        cls(**kwargs)
+        return kwargs
+
+    @staticmethod
+    def key_hint(key: str) -> str | None:
+        """Where a field that a file writes in a sub-table goes (``reach_horizon``: in the
+        descent table), or None for any other key."""
+        return _where(key) if key in _GROUPED and key != "descent" else None
+
+    @staticmethod
+    def key_context(name: str) -> dict[str, Any]:
+        """The settings under which parameter ``name`` is read (e.g. ``{"descent":
+        "reachable"}`` for ``reach_horizon``): what a check of that one value needs."""
+        for feature, names in FEATURES.items():
+            if name in names:
+                return {"speed_clearance": 1.0} if feature == "speed" else {"descent": feature}
+        return {"speed_clearance": 1.0} if name == "speed_margin" else {}
 
     def resolved(self) -> ResolvedConfig:
         """All parameters with the derived lengths filled in (m)."""
@@ -265,7 +331,185 @@ class ControllerConfig:
         unknown = [k for k in overrides if k not in valid]
         if unknown:
             raise ConfigError(unknown_names(unknown, valid, "controller parameter"))
+        if "descent" in overrides and overrides["descent"] != self.descent:
+            # the descent and its settings go together: the old one's values do not stay
+            for feature in ("lookahead", "reachable"):
+                if feature != overrides["descent"]:
+                    for name in FEATURES[feature]:
+                        overrides.setdefault(name, _DEFAULTS[name])
         return replace(self, **overrides)
+
+
+FEATURES: dict[str, tuple[str, ...]] = {
+    "lookahead": ("lookahead", "lookahead_directions", "lookahead_inertia"),
+    "reachable": ("reach_horizon", "reach_delay", "reach_clearance", "reach_headings",
+                  "reach_inertia", "reach_vertical_cost", "reach_barrier", "reach_carry_turn",
+                  "reach_truncate"),
+    "speed": ("slow_clearance", "min_speed"),
+}
+"""The parameters read only by one feature: ``"lookahead"`` and ``"reachable"`` (the
+descents of those names), ``"speed"`` (speed control, on when ``speed_clearance > 0``).
+Setting one while its feature is off is an error (it would be ignored); switching
+``descent`` with :meth:`ControllerConfig.with_overrides` drops the other descents' values.
+``speed_margin`` is read by the lookahead descent and by speed control."""
+
+
+DESCENT_TABLE: dict[str, dict[str, str]] = {
+    "gradient": {},
+    "lookahead": {"step": "lookahead", "directions": "lookahead_directions",
+                  "inertia": "lookahead_inertia", "margin": "speed_margin"},
+    "reachable": {"horizon": "reach_horizon", "delay": "reach_delay",
+                  "clearance": "reach_clearance", "headings": "reach_headings",
+                  "inertia": "reach_inertia", "vertical_cost": "reach_vertical_cost",
+                  "barrier": "reach_barrier", "carry_turn": "reach_carry_turn",
+                  "truncate": "reach_truncate"},
+}
+"""File-table keys of each descent (``[controller.descent]``, with ``kind``) -> the
+:class:`ControllerConfig` field they set."""
+
+SPEED_TABLE: dict[str, str] = {"clearance": "speed_clearance", "slow_clearance": "slow_clearance",
+                               "margin": "speed_margin", "min_speed": "min_speed"}
+"""File-table keys of speed control (``[controller.speed]``) -> the field they set."""
+
+_GROUPED = {name for keys in DESCENT_TABLE.values() for name in keys.values()} | set(
+    SPEED_TABLE.values()) | {"descent"}
+
+
+def flatten_table(table: Mapping[str, Any]) -> dict[str, Any]:
+    """A file's ``[controller]`` table, with its ``descent`` and ``speed`` sub-tables, as
+    :class:`ControllerConfig` keyword arguments (a new dict).
+
+    ``descent = "reachable"`` is short for ``descent = { kind = "reachable" }``; a descent
+    table always names its ``kind`` (a suite's override of it merges key by key into the
+    scenario's when the kind is the same, and replaces it otherwise). A feature's field
+    written at the top level (``reach_horizon``), a key of another descent than ``kind``,
+    or an unknown key raises :class:`ConfigError` naming it (``descent.horizon``).
+    """
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        if key in ("descent", "speed"):
+            continue
+        if key in _GROUPED:
+            raise ConfigError(f"{key}: {_where(key)}")
+        out[key] = value
+    if "descent" in table:
+        out.update(_flatten_descent(table["descent"]))
+    if "speed" in table:
+        speed = table["speed"]
+        if not isinstance(speed, Mapping):
+            raise ConfigError(f"speed: expected a table of {', '.join(SPEED_TABLE)}, got "
+                              f"{speed!r}")
+        for key, value in speed.items():
+            if key not in SPEED_TABLE:
+                raise ConfigError(unknown_names([f"speed.{key}"],
+                                                [f"speed.{k}" for k in SPEED_TABLE],
+                                                "speed control setting"))
+            name = SPEED_TABLE[key]
+            if name in out and out[name] != value:
+                raise ConfigError(f"speed.{key}: the lookahead descent's margin is the same "
+                                  f"setting, given as {out[name]!r}; got {value!r}")
+            out[name] = value
+    return out
+
+
+def _flatten_descent(descent: Any) -> dict[str, Any]:
+    if isinstance(descent, str):
+        descent = {"kind": descent}
+    if not isinstance(descent, Mapping):
+        raise ConfigError(f"descent: expected a table with a kind ({', '.join(DESCENT_TABLE)})"
+                          f" and its settings, got {descent!r}")
+    kind = descent.get("kind")
+    keys = [k for k in descent if k != "kind"]
+    if not isinstance(kind, str) or kind not in DESCENT_TABLE:
+        raise ConfigError(f"descent.kind: expected one of "
+                          f"{', '.join(map(repr, DESCENT_TABLE))}, got {kind!r}")
+    out: dict[str, Any] = {"descent": kind}
+    valid = DESCENT_TABLE[kind]
+    for key in keys:
+        if key not in valid:
+            owners = [k for k, table in DESCENT_TABLE.items() if key in table]
+            if owners:
+                raise ConfigError(f"descent.{key}: a setting of the {owners[0]!r} descent, "
+                                  f"not of {kind!r}")
+            raise ConfigError(unknown_names([f"descent.{key}"],
+                                            [f"descent.{k}" for k in valid] or ["descent.kind"],
+                                            f"setting of the {kind!r} descent"))
+        out[valid[key]] = descent[key]
+    return out
+
+
+def _where(name: str) -> str:
+    """Where the grouped field ``name`` goes in a file table."""
+    if name == "descent":
+        return "goes in the descent table"  # pragma: no cover - handled by flatten_table
+    for kind, table in DESCENT_TABLE.items():
+        for key, field_name in table.items():
+            if field_name == name and name != "speed_margin":
+                return (f"a setting of the {kind!r} descent: write it in the descent table, "
+                        f"descent = {{ kind = {kind!r}, {key} = ... }}")
+    key = next(k for k, v in SPEED_TABLE.items() if v == name)
+    return f"a setting of speed control: write it in the speed table, speed = {{ {key} = ... }}"
+
+
+def _file_name(name: str) -> str:
+    """The file-table spelling of the grouped field ``name`` (``descent.horizon``)."""
+    for table, prefix in [(t, "descent") for t in DESCENT_TABLE.values()] + [
+            (SPEED_TABLE, "speed")]:
+        for key, field_name in table.items():
+            if field_name == name:
+                return f"{prefix}.{key}"
+    return name  # pragma: no cover - every grouped field has a file key
+
+
+def nested_table(values: Mapping[str, Any]) -> dict[str, Any]:
+    """:class:`ControllerConfig` keyword arguments (flat field names) in the file form of
+    :func:`flatten_table`: the descent's and speed control's fields in their sub-tables."""
+    out: dict[str, Any] = {}
+    descent: dict[str, Any] = {}
+    speed: dict[str, Any] = {}
+    kind = values.get("descent")
+    for name, value in values.items():
+        if name == "descent":
+            descent["kind"] = value
+        elif name in _GROUPED:
+            speed_key = next((k for k, v in SPEED_TABLE.items() if v == name), None)
+            owner = next((k for k, t in DESCENT_TABLE.items() if name in t.values()
+                          and (kind in (None, k) or name != "speed_margin")), None)
+            if speed_key is not None and (owner is None or kind != "lookahead"):
+                speed[speed_key] = value
+            else:
+                key = next(k for k, v in DESCENT_TABLE[owner].items() if v == name)
+                descent[key] = value
+        else:
+            out[name] = value
+    if descent:
+        out["descent"] = descent
+    if speed:
+        out["speed"] = speed
+    return out
+
+
+def merge_tables(*tables: Mapping[str, Any]) -> dict[str, Any]:
+    """Parameter tables (name -> value) merged, later ones on top, key by key; except that
+    a table setting ``descent`` to another kind than the tables below it drops their
+    values of the other descents' parameters (the descent and its settings go
+    together, see :data:`FEATURES`)."""
+    out: dict[str, Any] = {}
+    for table in tables:
+        kind = table.get("descent")
+        if kind is not None and kind != out.get("descent", "gradient"):
+            for feature in ("lookahead", "reachable"):
+                if feature != kind:
+                    for name in FEATURES[feature]:
+                        out.pop(name, None)
+        out.update(table)
+    return out
+
+
+def _feature_on(config: ControllerConfig, feature: str) -> bool:
+    if feature == "speed":
+        return config.speed_clearance > 0.0
+    return config.descent == feature
 
 
 CHOICES: dict[str, tuple[str, ...]] = {
@@ -307,6 +551,9 @@ _RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "escape_growth": (1.0, True, math.inf, False),
     "virtual_obstacle_gain": (0.0, True, math.inf, False),
 }
+
+
+_DEFAULTS: dict[str, Any] = {f.name: f.default for f in fields(ControllerConfig)}
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Compiled kernels for the controller's hot path (optional: ``pip install "apfnav[fast]"``).
+"""Compiled kernels for the controller's hot path (optional: ``pip install ".[fast]"``).
 
 At the memory sizes of a vehicle (tens of stored coordinates) a numpy step costs what its
 ~50 numpy calls cost, not their arithmetic. With `numba <https://numba.pydata.org>`_
@@ -83,7 +83,8 @@ def set_enabled(on: bool | None) -> None:
             import numba  # noqa: F401
         except ImportError as exc:
             raise ImportError(
-                'apfnav.control.jit: numba is not installed (pip install "apfnav[fast]")'
+                'apfnav.control.jit: numba is not installed (pip install ".[fast]" from the '
+                'apfnav checkout)'
             ) from exc
     _state["on"] = bool(on)
 

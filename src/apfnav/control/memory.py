@@ -336,7 +336,3 @@ class ObstacleMemory:
         self._rec[n, : self.dimension] = point
         self._rec[n, self.dimension :] = (MAX_MERGE_COUNT, t, 1.0, gain, 1.0)
         self._n = n + 1
-
-    def unpin_all(self) -> None:
-        """Release every pinned entry (they are then forgotten by the usual rule)."""
-        self._rec[: self._n, self._P] = 0.0

@@ -1,6 +1,7 @@
-"""The paper's three simulations, reproduced with one call (``apfnav reproduce``).
+"""The paper's three simulations: the runs, their numbers and the verdicts.
 
-:func:`reproduce` runs
+The job that runs them and writes the files (``apfnav reproduce``) is
+:func:`apfnav.plots.reproduce.reproduce`, in the figures layer since it draws them; it runs
 
 - ``deadlock-2d`` with the plain potential and the potential method (Figure 4),
 - ``vertical-3d`` and ``horizontal-3d`` with sequential operation and the potential
@@ -25,20 +26,22 @@ The verdicts are computed from the numbers (:func:`verdicts`), never written in 
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from apfnav import __version__
+
 __all__ = [
+    "FIGURES",
     "RUNS",
     "ROW_KEYS",
+    "SCENARIOS_3D",
     "Claim",
     "ReproduceReport",
-    "reproduce",
     "result_row",
     "verdicts",
     "results_markdown",
@@ -54,6 +57,9 @@ RUNS: tuple[tuple[str, str], ...] = (
     ("horizontal-3d", "potential"),
 )
 """(scenario, controller) of every run, in order."""
+
+SCENARIOS_3D = ("vertical-3d", "horizontal-3d")
+"""The 3D scenarios of claims (b) and (c) (Figures 5 to 8)."""
 
 ROW_KEYS = (
     "scenario", "controller", "seed", "outcome", "success", "collided", "time_s",
@@ -71,9 +77,6 @@ FIGURES = {
     "fig8": "fig8_energy.png",
 }
 """File name of each figure."""
-
-_3D = ("vertical-3d", "horizontal-3d")
-
 
 @dataclass(frozen=True)
 class Claim:
@@ -99,7 +102,7 @@ class Claim:
 
 @dataclass(frozen=True)
 class ReproduceReport:
-    """What :func:`reproduce` did.
+    """What :func:`apfnav.plots.reproduce.reproduce` did.
 
     Attributes:
         out_dir: the output directory.
@@ -116,11 +119,6 @@ class ReproduceReport:
     claims: tuple[Claim, ...]
     wall_s: float
     results: dict[tuple[str, str], Any] = field(repr=False, default_factory=dict)
-
-    @property
-    def all_reproduced(self) -> bool:
-        """True if every claim is reproduced."""
-        return all(c.reproduced for c in self.claims)
 
 
 def result_row(result: Any) -> dict[str, Any]:
@@ -203,7 +201,7 @@ def _claim_a(idx: dict) -> Claim:
 def _compare(idx: dict, metric: str, what: str, unit: str, fmt: str) -> tuple[bool, list[str]]:
     ok = True
     parts = []
-    for sc in _3D:
+    for sc in SCENARIOS_3D:
         pot, seq = idx.get((sc, "potential")), idx.get((sc, "sequential"))
         if pot is None or seq is None:
             ok = False
@@ -276,8 +274,6 @@ def results_table_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
 
 def results_markdown(rows: Sequence[Mapping[str, Any]], claims: Sequence[Claim]) -> str:
     """The whole ``results.md``: table, verdicts and figures."""
-    from apfnav import __version__
-
     n_ok = sum(c.reproduced for c in claims)
     out = [
         "# apfnav: the paper's simulations, reproduced",
@@ -307,100 +303,3 @@ def results_markdown(rows: Sequence[Mapping[str, Any]], claims: Sequence[Claim])
     for key, name in FIGURES.items():
         out += [f"![{captions[key]}]({name})", "", f"*{captions[key]}*", ""]
     return "\n".join(out)
-
-
-# --------------------------------------------------------------------------- the job
-
-
-ProgressFn = Callable[[int, int, str], None]
-
-
-def reproduce(out_dir: str | Path = "apfnav-results", progress: ProgressFn | None = None,
-              *, seed: int = 0, dpi: float = 150) -> ReproduceReport:
-    """Run the paper's three simulations and write figures and results to ``out_dir``.
-
-    Args:
-        out_dir: output directory (created if needed); existing files of the same names
-            are replaced atomically, others are left alone.
-        progress: called as ``progress(done, total, label)`` before each step and once
-            at the end (``done == total``).
-        seed: the simulations' seed.
-        dpi: resolution of the figures.
-
-    Returns:
-        a :class:`ReproduceReport`.
-    """
-    from apfnav.io import write_rows_csv, write_text
-    from apfnav.plots.bars import plot_bars
-    from apfnav.plots.field import plot_field
-    from apfnav.plots.paths import plot_paths
-    from apfnav.scenarios import load_scenario
-    from apfnav.sim.simulate import simulate
-
-    t0 = time.perf_counter()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    steps = len(RUNS) + len(FIGURES) + 1
-    done = 0
-
-    def tick(label: str) -> None:
-        if progress is not None:
-            progress(done, steps, label)
-
-    results: dict[tuple[str, str], Any] = {}
-    scenarios = {}
-    for sc, ctrl in RUNS:
-        tick(f"simulating {sc} with {ctrl}")
-        if sc not in scenarios:
-            scenarios[sc] = load_scenario(sc)
-        results[(sc, ctrl)] = simulate(scenarios[sc], ctrl, seed)
-        done += 1
-    rows = [result_row(results[k]) for k in RUNS]
-    files: list[Path] = []
-
-    def fig(key: str, label: str, make: Callable[[Path], Any]) -> None:
-        nonlocal done
-        tick(label)
-        path = out / FIGURES[key]
-        make(path)
-        files.append(path)
-        done += 1
-
-    fig("fig1", "Figure 1: potential field",
-        lambda p: plot_field(scenarios["deadlock-2d"], p,
-                             result=results[("deadlock-2d", "potential")], dpi=dpi,
-                             title="Figure 1 (deadlock-2d): potential field and moving "
-                                   "direction"))
-    fig("fig4", "Figure 4: deadlock-2d paths",
-        lambda p: plot_paths([results[("deadlock-2d", "plain")],
-                              results[("deadlock-2d", "potential")]], p, dpi=dpi,
-                             title="Figure 4 (deadlock-2d): plain potential vs potential "
-                                   "method"))
-    fig("fig5", "Figure 5: vertical-3d paths",
-        lambda p: plot_paths([results[("vertical-3d", "sequential")],
-                              results[("vertical-3d", "potential")]], p, dpi=dpi,
-                             title="Figure 5 (vertical-3d): sequential operation (red) vs "
-                                   "potential method (blue)"))
-    fig("fig6", "Figure 6: horizontal-3d paths",
-        lambda p: plot_paths([results[("horizontal-3d", "sequential")],
-                              results[("horizontal-3d", "potential")]], p, dpi=dpi,
-                             title="Figure 6 (horizontal-3d): sequential operation (red) vs "
-                                   "potential method (blue)"))
-    rows3d = [r for r in rows if r["scenario"] in _3D]
-    fig("fig7", "Figure 7: time bars",
-        lambda p: plot_bars(rows3d, "time_s", p, scenarios=list(_3D),
-                            controllers=["sequential", "potential"], dpi=dpi,
-                            title="Figure 7: time required to reach the goal"))
-    fig("fig8", "Figure 8: energy bars",
-        lambda p: plot_bars(rows3d, "energy_index", p, scenarios=list(_3D),
-                            controllers=["sequential", "potential"], dpi=dpi,
-                            title="Figure 8: energy consumption index (actuator travel)"))
-
-    tick("writing results.csv and results.md")
-    claims = verdicts(rows)
-    files.append(write_rows_csv(out / "results.csv", rows, ROW_KEYS))
-    files.append(write_text(out / "results.md", results_markdown(rows, claims)))
-    done += 1
-    tick("done")
-    return ReproduceReport(out, tuple(files), tuple(rows), claims,
-                           time.perf_counter() - t0, results)

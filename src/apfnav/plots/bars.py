@@ -5,8 +5,9 @@ Rows are plain mappings (one per run) with ``scenario``, ``controller``, ``succe
 :func:`apfnav.experiments.reproduce.result_row`. Bars are grouped by scenario, one colour per
 controller (sequential red, potential blue). A run that did not arrive gets a hatched bar
 (its value up to the end of the run) or, when the metric has no value (no arrival time),
-an empty slot saying why. When the potential method and a baseline both arrived, the
-relative difference is written above the group.
+an empty slot saying why. When the first plotted controller that is not a reference (the
+potential method, say) and a reference (the registry's, ranked: sequential, then plain)
+both arrived, the relative difference is written above the group.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from apfnav.plots import style
+from apfnav.sim.controllers import reference_order
 
 __all__ = ["plot_bars", "METRIC_LABELS"]
 
@@ -25,9 +27,6 @@ METRIC_LABELS = {
     "min_clearance_m": "minimum clearance [m]",
 }
 """Default y-axis label per metric key."""
-
-_BASELINES = ("sequential", "plain")
-
 
 def _fmt(v: float) -> str:
     return f"{v:.1f}" if abs(v) >= 10 else f"{v:.2f}"
@@ -103,16 +102,18 @@ def plot_bars(rows: Sequence[Mapping[str, Any]], metric: str, path: Any = None, 
                    hatch=None if ok else "///", linewidth=1.5)
             text = _fmt(v) if ok else f"{_fmt(v)}\n({row.get('outcome', 'failed')})"
             ax.text(x, v + 0.015 * top, text, ha="center", va="bottom", fontsize=8)
+    baselines = reference_order()
+    subject = next((c for c in controllers if c not in baselines), None)
     for g, sc in enumerate(scenarios):
-        pot = table.get((sc, "potential"))
+        pot = table.get((sc, subject))
         if pot is None or not _ok(pot) or _value(pot, metric) is None:
             continue
-        for base in _BASELINES:
+        for base in baselines:
             ref = table.get((sc, base))
             if ref is None or not _ok(ref) or not _value(ref, metric):
                 continue
             rel = 100.0 * (_value(pot, metric) / _value(ref, metric) - 1.0)
-            ax.text(g, 1.13 * top, f"potential vs {base}: {rel:+.1f} %", ha="center",
+            ax.text(g, 1.13 * top, f"{subject} vs {base}: {rel:+.1f} %", ha="center",
                     va="bottom", fontsize=8, fontweight="bold")
             break
     ax.set_xticks(range(len(scenarios)), scenarios)

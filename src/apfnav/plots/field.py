@@ -27,8 +27,14 @@ from typing import Any
 
 import numpy as np
 
+from apfnav.control.field import gradient, potential
+from apfnav.control.weights import goal_weight
+from apfnav.errors import InputError
 from apfnav.plots import style
+from apfnav.plots.paths import draw_endpoints, draw_run
 from apfnav.plots.shapes import draw_top, view_limits
+from apfnav.sim.simulate import make_controller, simulate
+from apfnav.sim.world import Heightfield
 
 __all__ = ["plot_field", "field_setup", "outline_points", "slice_range", "check_slice_z"]
 
@@ -90,8 +96,6 @@ def check_slice_z(scenario: Any, z: Any, name: str = "z") -> float | None:
             plane), a ``z`` that is not a finite number, or one outside
             :func:`slice_range`.
     """
-    from apfnav.errors import InputError
-
     if z is None:
         return None
     if scenario.dimension != 3:
@@ -126,14 +130,9 @@ def field_setup(scenario: Any) -> dict[str, float]:
     :class:`~apfnav.AvoidanceController` (before its position-dependent factors), ``w_d``
     the destination weight at the start distance.
     """
-    from apfnav.control.weights import goal_weight
-    from apfnav.sim.simulate import make_controller
-
     ctrl = make_controller("potential", scenario)
     cfg = ctrl.config.resolved()
-    base = getattr(ctrl, "_base_w", None)
-    if base is None:  # pragma: no cover - older controllers
-        base = cfg.w_o * getattr(cfg, "reaction_distance", cfg.sensor_range) ** 2
+    base = cfg.w_o * cfg.reaction_distance**2  # W of apfnav.control.weights
     r0 = float(np.linalg.norm(scenario.goal_position - scenario.start_position))
     return {
         "w_o": float(base),
@@ -147,8 +146,6 @@ def field_setup(scenario: Any) -> dict[str, float]:
 def _equilibrium(start: np.ndarray, goal: np.ndarray, obs: np.ndarray, setup: dict,
                  world: Any, z: float | None) -> np.ndarray | None:
     """First point on the start-goal segment where -grad P stops pointing goal-ward."""
-    from apfnav.control.field import gradient
-
     s, g = start[:2], goal[:2]
     u = g - s
     L = float(np.linalg.norm(u))
@@ -191,16 +188,12 @@ def plot_field(scenario: Any, path: Any = None, *, result: Any = None,
     """
     from matplotlib import colors
 
-    from apfnav.control.field import gradient, potential
-    from apfnav.plots.paths import _draw_endpoints, _draw_run
-    from apfnav.scenarios import Scenario, load_scenario
+    from apfnav.scenarios import Scenario, load_scenario  # pydantic: the sim extra
 
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     z = check_slice_z(scenario, z)
     if result is None:
-        from apfnav.sim.simulate import simulate
-
         result = simulate(scenario, "potential", seed)
     world = result.world
     dim = scenario.dimension
@@ -235,8 +228,6 @@ def plot_field(scenario: Any, path: Any = None, *, result: Any = None,
         if len(world) else np.zeros(X.shape, bool)
     valid = P[~inside]
     if valid.size == 0:
-        from apfnav.errors import InputError
-
         where = f"the slice z = {zq:g} m" if zq is not None else "the plotted region"
         raise InputError(f"z: {where} lies inside the obstacles everywhere; choose a height "
                          f"in the water")
@@ -311,10 +302,11 @@ def plot_field(scenario: Any, path: Any = None, *, result: Any = None,
                                         markerfacecolor="none", markeredgecolor="red",
                                         markeredgewidth=2.2,
                                         label="equilibrium on the start-goal line (deadlock)")
-    _draw_run([(ax, (0, 1))], result, style.color(result.controller),
+    draw_run([(ax, (0, 1))], result, style.color(result.controller),
               style.label(result.controller), show_hits=False,
-              show_escape=result.controller == "potential", handles=handles, outline=True)
-    _draw_endpoints(ax, scenario, 0, 1, handles)
+              show_escape=style.counts_escapes(result.controller), handles=handles,
+              outline=True)
+    draw_endpoints(ax, scenario, 0, 1, handles)
     handles["arrows"] = Line2D([], [], marker=r"$\rightarrow$", linestyle="none",
                                markersize=12, color="black",
                                label="moving direction -grad P (eq. 4), normalised")
@@ -341,8 +333,6 @@ class _FlatWorld:
     """The obstacles of ``world`` that reach the plane, with 2D bounds (for limits)."""
 
     def __init__(self, world: Any, z: float | None) -> None:
-        from apfnav.sim.world import Heightfield
-
         self._items = []
         for ob in world:
             if z is None:

@@ -18,7 +18,7 @@ import numpy as np
 from apfnav.plots import style
 from apfnav.plots.shapes import draw_side, draw_top, view_limits
 
-__all__ = ["plot_result", "plot_paths"]
+__all__ = ["plot_result", "plot_paths", "draw_run", "draw_endpoints"]
 
 _OUTCOME_TEXT = {"arrived": "arrived", "collided": "collided", "timeout": "timed out"}
 
@@ -45,9 +45,12 @@ def _masked(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
     return out
 
 
-def _draw_run(axes: Sequence[tuple[Any, tuple[int, int]]], result: Any, colour: str,
+def draw_run(axes: Sequence[tuple[Any, tuple[int, int]]], result: Any, colour: str,
               name: str, *, show_hits: bool, show_escape: bool, handles: dict,
               outline: bool = False, linewidth: float = 1.8) -> None:
+    """Draw ``result``'s path (and its detections, escape segments and end marker) on each
+    ``(ax, (i, j))`` of ``axes`` (coordinates ``i``, ``j`` of the positions), adding its
+    legend entries to ``handles``; shared with the field figure."""
     from matplotlib import patheffects
     from matplotlib.lines import Line2D
 
@@ -88,7 +91,9 @@ def _draw_run(axes: Sequence[tuple[Any, tuple[int, int]]], result: Any, colour: 
                                     label=f"{name}: {_summary(result)}")
 
 
-def _draw_endpoints(ax: Any, scenario: Any, i: int, j: int, handles: dict) -> None:
+def draw_endpoints(ax: Any, scenario: Any, i: int, j: int, handles: dict) -> None:
+    """Draw the start and the goal circle of ``scenario`` on ``ax`` (coordinates ``i``,
+    ``j``), adding their legend entries to ``handles``; shared with the field figure."""
     from matplotlib import patches
     from matplotlib.lines import Line2D
 
@@ -235,11 +240,11 @@ def plot_paths(results: Sequence[Any], path: Any = None, *, title: str | None = 
         # earlier runs are drawn wider, so that a later one on the same track leaves
         # them visible on both sides
         colour = style.color("" if labels else r.controller, k)
-        _draw_run(axes, r, colour, names[k],
-                  show_hits=show_hits, show_escape=r.controller == "potential",
+        draw_run(axes, r, colour, names[k],
+                  show_hits=show_hits, show_escape=style.counts_escapes(r.controller),
                   handles=handles, linewidth=1.8 + 1.8 * (n - 1 - k))
     for ax, (i, j) in axes:
-        _draw_endpoints(ax, sc, i, j, handles)
+        draw_endpoints(ax, sc, i, j, handles)
     if title is None:
         title = f"{sc.name}: " + " vs ".join(names)
     fig.suptitle(title, fontsize=12)

@@ -21,8 +21,10 @@ from typing import Any
 import numpy as np
 
 from apfnav.plots import style
+from apfnav.sim import world as geometry
 
-__all__ = ["draw_top", "draw_side", "view_limits", "track_line", "seabed_profile"]
+__all__ = ["draw_top", "draw_side", "view_limits", "track_line", "seabed_profile",
+           "obox_corners"]
 
 
 def _patch_kwargs(**over: Any) -> dict[str, Any]:
@@ -31,7 +33,9 @@ def _patch_kwargs(**over: Any) -> dict[str, Any]:
     return kw
 
 
-def _obox_corners(ob: Any) -> np.ndarray:
+def obox_corners(ob: Any) -> np.ndarray:
+    """The four corners (4, 2) of an :class:`~apfnav.sim.world.OBox`'s footprint, in
+    order around it."""
     hx, hy = ob.size[0] / 2.0, ob.size[1] / 2.0
     c, s = math.cos(ob.yaw), math.sin(ob.yaw)
     local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
@@ -50,25 +54,23 @@ def draw_top(ax: Any, world: Any, *, colorbar: Any = True, **over: Any) -> int:
     """
     from matplotlib import patches
 
-    from apfnav.sim import world as w
-
     n = 0
     for ob in world:
         kw = _patch_kwargs(**over)
-        if isinstance(ob, w.Circle | w.Sphere):
+        if isinstance(ob, geometry.Circle | geometry.Sphere):
             p = patches.Circle(tuple(ob.center[:2]), ob.radius, **kw)
-        elif isinstance(ob, w.Point):
+        elif isinstance(ob, geometry.Point):
             p = patches.Circle(tuple(ob.position[:2]), ob.radius, **kw)
-        elif isinstance(ob, w.Cylinder):
+        elif isinstance(ob, geometry.Cylinder):
             p = patches.Circle(tuple(ob.center), ob.radius, **kw)
-        elif isinstance(ob, w.Polygon | w.Prism):
+        elif isinstance(ob, geometry.Polygon | geometry.Prism):
             p = patches.Polygon(np.asarray(ob.vertices), closed=True, **kw)
-        elif isinstance(ob, w.Box):
+        elif isinstance(ob, geometry.Box):
             lo, hi = ob.min_corner, ob.max_corner
             p = patches.Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], **kw)
-        elif isinstance(ob, w.OBox):
-            p = patches.Polygon(_obox_corners(ob), closed=True, **kw)
-        elif isinstance(ob, w.Heightfield):
+        elif isinstance(ob, geometry.OBox):
+            p = patches.Polygon(obox_corners(ob), closed=True, **kw)
+        elif isinstance(ob, geometry.Heightfield):
             _draw_seabed_contours(ax, ob, colorbar)
             continue
         else:  # pragma: no cover - every obstacle family is handled above
@@ -134,8 +136,6 @@ def draw_side(ax: Any, world: Any, xlim: tuple[float, float], zlim: tuple[float,
     """
     from matplotlib import patches
 
-    from apfnav.sim import world as w
-
     drawn = {"obstacle": False, "seabed": False, "surface": False}
     y_of_x = track_line(start, goal)
     if zlim[0] < 0.0 <= zlim[1]:
@@ -143,14 +143,14 @@ def draw_side(ax: Any, world: Any, xlim: tuple[float, float], zlim: tuple[float,
         drawn["surface"] = True
     for ob in world:
         kw = _patch_kwargs()
-        if isinstance(ob, w.Sphere):
+        if isinstance(ob, geometry.Sphere):
             p = patches.Circle((ob.center[0], ob.center[2]), ob.radius, **kw)
-        elif isinstance(ob, w.Point):
+        elif isinstance(ob, geometry.Point):
             p = patches.Circle((ob.position[0], ob.position[-1]), ob.radius, **kw)
-        elif isinstance(ob, w.Box | w.OBox | w.Cylinder | w.Prism):
+        elif isinstance(ob, geometry.Box | geometry.OBox | geometry.Cylinder | geometry.Prism):
             lo, hi = ob.bounds()  # exact x extent and z range of each of these solids
             p = patches.Rectangle((lo[0], lo[2]), hi[0] - lo[0], hi[2] - lo[2], **kw)
-        elif isinstance(ob, w.Heightfield):
+        elif isinstance(ob, geometry.Heightfield):
             xs = np.linspace(xlim[0], xlim[1], 400)
             h = seabed_profile(ob, xs, y_of_x)
             ax.fill_between(xs, h, min(zlim[0], float(h.min())) - 1.0,
@@ -181,8 +181,6 @@ def view_limits(points: Sequence[np.ndarray], world: Any, axes: tuple[int, int],
     seabed at the bottom). ``ceiling`` caps the upper limit of the second axis (the sea
     surface, z = 0, in a side view) unless a point lies above it.
     """
-    from apfnav.sim.world import Heightfield
-
     ax = list(axes)
     P = np.concatenate([np.asarray(p, dtype=float).reshape(-1, np.shape(p)[-1])
                         for p in points])
@@ -193,7 +191,7 @@ def view_limits(points: Sequence[np.ndarray], world: Any, axes: tuple[int, int],
     lo_cap, hi_cap = lo - reach * size, hi + reach * size
     for ob in world:
         b_lo, b_hi = ob.bounds()
-        if isinstance(ob, Heightfield):
+        if isinstance(ob, geometry.Heightfield):
             if ax[1] == 2:  # side view: the seabed's height range
                 lo[1] = min(lo[1], b_lo[2])
             continue

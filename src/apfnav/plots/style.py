@@ -8,11 +8,17 @@ stay light; without it a :class:`~apfnav.errors.MissingExtraError` names the ``p
 extra.
 
 Colours follow the paper: sequential operation in red, the potential method in blue.
+Each controller's colour and legend label come from its registry entry
+(:mod:`apfnav.control.registry`), a user's controller's too.
 """
 
 from __future__ import annotations
 
 from typing import Any
+
+from apfnav.errors import ConfigError, require
+from apfnav.io import save_figure
+from apfnav.sim.controllers import RegistryView, resolve
 
 __all__ = [
     "COLORS",
@@ -24,23 +30,16 @@ __all__ = [
     "ESCAPE",
     "HITS",
     "color",
+    "counts_escapes",
     "label",
     "new_figure",
 ]
 
-COLORS = {
-    "potential": "#1f4fbf",   # blue (paper)
-    "sequential": "#d62728",  # red (paper)
-    "plain": "#e08000",       # orange: the textbook reference
-}
-"""Line colour per controller name."""
+COLORS = RegistryView("color")
+"""Line colour per registered controller name (None: the fallback palette)."""
 
-LABELS = {
-    "potential": "potential method",
-    "sequential": "sequential operation",
-    "plain": "plain potential (eq. 1-4 only)",
-}
-"""Legend label per controller name."""
+LABELS = RegistryView("label")
+"""Legend label per registered controller name."""
 
 OBSTACLE = {"facecolor": "#9a9a9a", "edgecolor": "#3c3c3c", "alpha": 0.55, "linewidth": 1.0}
 """Patch style of an obstacle (its true shape, footprint or profile)."""
@@ -63,20 +62,39 @@ HITS = "#505050"
 _FALLBACK = ["#6a3d9a", "#1b9e77", "#7f7f7f", "#a6761d", "#e7298a"]
 
 
+def _entry(controller: str) -> Any:
+    """The registry entry of ``controller`` (a name or ``"package.module:factory"``), or
+    None."""
+    if not controller:
+        return None
+    try:
+        return resolve(controller)
+    except ConfigError:
+        return None
+
+
 def color(controller: str, index: int = 0) -> str:
-    """The colour of ``controller`` (a fixed palette for other names)."""
-    return COLORS.get(controller, _FALLBACK[index % len(_FALLBACK)])
+    """The colour of ``controller`` (a fixed palette for others, by ``index``)."""
+    entry = _entry(controller)
+    if entry is not None and entry.color:
+        return entry.color
+    return _FALLBACK[index % len(_FALLBACK)]
+
+
+def counts_escapes(controller: str) -> bool:
+    """Whether ``controller`` reports deadlock escapes (its figures highlight them)."""
+    entry = _entry(controller)
+    return bool(entry is not None and entry.escapes)
 
 
 def label(controller: str) -> str:
-    """The legend label of ``controller``."""
-    return LABELS.get(controller, controller)
+    """The legend label of ``controller`` (the name itself when it has no entry)."""
+    entry = _entry(controller)
+    return entry.label if entry is not None else controller
 
 
 def new_figure(figsize: tuple[float, float], **kwargs: Any):
     """A new Agg-backed :class:`~matplotlib.figure.Figure` with constrained layout."""
-    from apfnav.errors import require
-
     require("matplotlib", "plot")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -90,7 +108,5 @@ def new_figure(figsize: tuple[float, float], **kwargs: Any):
 def finish(fig: Any, path: Any, dpi: float) -> Any:
     """Save ``fig`` atomically to ``path`` (if given) and return it."""
     if path is not None:
-        from apfnav.io import save_figure
-
         save_figure(fig, path, dpi=dpi)
     return fig

@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from apfnav.plots import style
-from apfnav.plots.shapes import _obox_corners, view_limits
+from apfnav.plots.shapes import obox_corners, view_limits
+from apfnav.sim import world as geometry
 
 __all__ = ["plot_paths_3d"]
 
@@ -36,28 +37,26 @@ def _prism_faces(xy: np.ndarray, z0: float, z1: float) -> list[np.ndarray]:
 def _draw_obstacles(ax: Any, world: Any, lim: list[tuple[float, float]]) -> None:
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from apfnav.sim import world as w
-
     u = np.linspace(0.0, 2.0 * np.pi, 40)
     for ob in world:
-        if isinstance(ob, w.Box):
+        if isinstance(ob, geometry.Box):
             lo, hi = ob.min_corner, ob.max_corner
             xy = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
             faces = _prism_faces(xy, lo[2], hi[2])
-        elif isinstance(ob, w.OBox):
+        elif isinstance(ob, geometry.OBox):
             hz = ob.size[2] / 2.0
-            faces = _prism_faces(_obox_corners(ob), ob.center[2] - hz, ob.center[2] + hz)
-        elif isinstance(ob, w.Prism):
+            faces = _prism_faces(obox_corners(ob), ob.center[2] - hz, ob.center[2] + hz)
+        elif isinstance(ob, geometry.Prism):
             faces = _prism_faces(np.asarray(ob.vertices), ob.z_min, ob.z_max)
-        elif isinstance(ob, w.Cylinder):
+        elif isinstance(ob, geometry.Cylinder):
             zz = np.array([ob.z_min, ob.z_max])
             U, Z = np.meshgrid(u, zz)
             ax.plot_surface(ob.center[0] + ob.radius * np.cos(U),
                             ob.center[1] + ob.radius * np.sin(U), Z,
                             color=_FACE["facecolor"], alpha=_FACE["alpha"], linewidth=0)
             continue
-        elif isinstance(ob, w.Sphere | w.Point):
-            c = ob.center if isinstance(ob, w.Sphere) else ob.position
+        elif isinstance(ob, geometry.Sphere | geometry.Point):
+            c = ob.center if isinstance(ob, geometry.Sphere) else ob.position
             v = np.linspace(0.0, np.pi, 20)
             U, V = np.meshgrid(u, v)
             ax.plot_surface(c[0] + ob.radius * np.cos(U) * np.sin(V),
@@ -65,7 +64,7 @@ def _draw_obstacles(ax: Any, world: Any, lim: list[tuple[float, float]]) -> None
                             c[2] + ob.radius * np.cos(V),
                             color=_FACE["facecolor"], alpha=_FACE["alpha"], linewidth=0)
             continue
-        elif isinstance(ob, w.Heightfield):
+        elif isinstance(ob, geometry.Heightfield):
             # the grid's own nodes inside the view (h is bilinear between them), plus
             # the view's edges, so ridges are not smoothed away
             nx, ny = ob.heights.shape

@@ -48,6 +48,7 @@ Guarantees, checked on every generated world (a draw that fails is regenerated):
 
 from __future__ import annotations
 
+import copy
 import difflib
 import functools
 import math
@@ -58,7 +59,10 @@ from typing import Any
 
 import numpy as np
 
+from apfnav.control.presets import preset_difference
 from apfnav.errors import ConfigError
+from apfnav.scenarios.loader import load_scenario
+from apfnav.scenarios.schema import Scenario
 
 __all__ = [
     "FLS_AZIMUTHS_DEG",
@@ -414,8 +418,6 @@ class Generator:
 
     def __call__(self, seed: int = 0, **params: Any):
         """The scenario of ``seed`` (an int >= 0) and ``params`` (see :attr:`params`)."""
-        from apfnav.scenarios import Scenario
-
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
             raise ConfigError(f"seed: expected an integer >= 0, got {seed!r}")
         seed = int(seed)
@@ -459,8 +461,6 @@ def _accept(world: Any, scenario: Any, radius: float, margin: float, plan: _Plan
 
 @functools.cache
 def _base_cached(dimension: int) -> dict[str, Any]:
-    from apfnav.scenarios import load_scenario
-
     source = load_scenario("vertical-3d" if dimension == 3 else "deadlock-2d")
     data = source.to_toml_dict()
     base = {k: data[k] for k in ("dt", "controller_rate", "vehicle", "sensor") if k in data}
@@ -472,8 +472,6 @@ def _base_cached(dimension: int) -> dict[str, Any]:
 
 
 def _base(dimension: int) -> dict[str, Any]:
-    import copy
-
     return copy.deepcopy(_base_cached(dimension))
 
 
@@ -519,7 +517,7 @@ def _assemble(
         if section in base:
             data[section] = base[section]
     if fls:
-        data["controller"] = {**data.get("controller", {}), **FLS_CONTROLLER}
+        data["controller"] = {**data.get("controller", {}), "preset": "auv-fls"}
     return data
 
 
@@ -527,13 +525,7 @@ FLS_AZIMUTHS_DEG = tuple(float(a) for a in range(-60, 61, 5))
 """Azimuths of the forward-looking sonar's beams, deg: a 120 deg horizontal fan every 5 deg."""
 FLS_ELEVATIONS_DEG = (-8.0, 0.0, 8.0)
 """Elevations of the forward-looking sonar's rows of beams, deg (a 16 deg vertical span)."""
-FLS_CONTROLLER: Mapping[str, Any] = MappingProxyType({
-    "descent": "reachable",
-    "body_radius": 0.5,
-    "reach_carry_turn": True,
-    "reach_truncate": True,
-    "reach_horizon": 65.0,
-})
+FLS_CONTROLLER: Mapping[str, Any] = MappingProxyType(preset_difference("auv-fls", "auv"))
 """The parameter set of the AUV with the forward-looking sonar, added to the AUV set of
 ``vertical-3d`` in every ``sensor = "fls"`` world: the reachable descent (paths of the
 turning radius, a 0.5 m hull), on the present turn, counting progress only up to a path's

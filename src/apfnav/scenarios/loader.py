@@ -3,18 +3,16 @@
 from __future__ import annotations
 
 import difflib
-import functools
-import json
 import os
 import re
 import tomllib
 from collections.abc import Iterable
-from importlib import resources
 from pathlib import Path
-from typing import Any
 
 from apfnav.errors import ScenarioError
+from apfnav.scenarios.common import builtin_dir, builtin_index
 from apfnav.scenarios.schema import Problem, Scenario, scenario_error
+from apfnav.scenarios.toml_writer import dump_toml
 
 __all__ = [
     "builtin_path",
@@ -73,23 +71,12 @@ def _syntax_error(source: str, text: str, exc: tomllib.TOMLDecodeError) -> Scena
 
 
 def _builtin_dir():
-    return resources.files(_BUILTIN_PACKAGE).joinpath(_BUILTIN_DIR)
+    return builtin_dir(_BUILTIN_PACKAGE, _BUILTIN_DIR)
 
 
-@functools.cache
 def _builtin_index() -> tuple[tuple[str, str], ...]:
     """(name, description) of every built-in file, sorted by name."""
-    out = []
-    for entry in _builtin_dir().iterdir():
-        if entry.name.endswith(".toml") and entry.is_file():
-            name = entry.name[: -len(".toml")]
-            try:
-                data = tomllib.loads(entry.read_text(encoding="utf-8"))
-                description = str(data.get("description", ""))
-            except (tomllib.TOMLDecodeError, OSError):  # pragma: no cover - caught by tests
-                description = "(unreadable)"
-            out.append((name, description))
-    return tuple(sorted(out))
+    return builtin_index(_BUILTIN_PACKAGE, _BUILTIN_DIR)
 
 
 def builtin_scenarios() -> dict[str, str]:
@@ -194,75 +181,3 @@ def validate_files(
         else:
             out.append((str(p), []))
     return out
-
-
-# --------------------------------------------------------------------------------------
-# TOML output (the subset scenarios use)
-# --------------------------------------------------------------------------------------
-
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
-
-
-def _key(key: str) -> str:
-    return key if _BARE_KEY.match(key) else json.dumps(key, ensure_ascii=False)
-
-
-def _value(value: Any, indent: str = "") -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if value != value:
-            return "nan"
-        if value in (float("inf"), float("-inf")):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)
-    if isinstance(value, list | tuple):
-        items = [_value(v, indent + "  ") for v in value]
-        flat = "[" + ", ".join(items) + "]"
-        if len(flat) <= 88 or not any(isinstance(v, list | tuple) for v in value):
-            return flat
-        inner = indent + "  "
-        return "[\n" + "".join(f"{inner}{item},\n" for item in items) + indent + "]"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + "}"
-    if hasattr(value, "isoformat"):
-        return value.isoformat()
-    raise TypeError(f"cannot write a {type(value).__name__} to TOML")
-
-
-def _is_table_array(value: Any) -> bool:
-    return (
-        isinstance(value, list | tuple)
-        and len(value) > 0
-        and all(isinstance(v, dict) for v in value)
-    )
-
-
-def _emit(prefix: str, table: dict[str, Any], lines: list[str]) -> None:
-    for k, v in table.items():
-        if v is None:
-            continue
-        if not (isinstance(v, dict) and v) and not _is_table_array(v):
-            lines.append(f"{_key(k)} = {_value(v)}")
-    for k, v in table.items():
-        name = f"{prefix}{_key(k)}"
-        if isinstance(v, dict) and v:
-            lines.append("")
-            lines.append(f"[{name}]")
-            _emit(name + ".", v, lines)
-        elif _is_table_array(v):
-            for item in v:
-                lines.append("")
-                lines.append(f"[[{name}]]")
-                _emit(name + ".", item, lines)
-
-
-def dump_toml(data: dict[str, Any]) -> str:
-    """TOML text of a dict of scalars, arrays, tables and arrays of tables."""
-    lines: list[str] = []
-    _emit("", data, lines)
-    return "\n".join(lines).lstrip("\n") + "\n"

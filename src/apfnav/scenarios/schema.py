@@ -19,37 +19,57 @@ radians (the ``heading``, ``yaw``, ``azimuth`` ... properties convert).
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
 import hashlib
-import inspect
 import json
 import math
-import re
 import types
 import typing
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from typing import Annotated, Any, ClassVar, Literal, Union
 
 import numpy as np
 
-from apfnav.errors import MissingExtraError, ScenarioError
-
-try:
-    from pydantic import (
-        BaseModel,
-        BeforeValidator,
-        ConfigDict,
-        Field,
-        ValidationError,
-        field_validator,
-        model_validator,
-    )
-    from pydantic_core import PydanticCustomError
-except ImportError as _exc:  # pragma: no cover - depends on the environment
-    raise MissingExtraError(
-        "scenario files need pydantic; install it with: pip install 'apfnav[sim]'"
-    ) from _exc
+from apfnav.baselines.sequential import SequentialConfig
+from apfnav.control.config import ControllerConfig
+from apfnav.control.presets import expand as expand_preset
+from apfnav.errors import ConfigError, ScenarioError
+from apfnav.scenarios.common import (
+    PROBLEMS,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    Problem,
+    PydanticCustomError,
+    ValidationError,
+    field_validator,
+    format_problems,
+    from_table,
+    got,
+    join_path,
+    model_validator,
+    override_problems,
+    problems_error,
+    raise_problems,
+    table_kwargs,
+    type_name,
+    unknown_key_text,
+)
+from apfnav.scenarios.toml_writer import dump_toml
+from apfnav.sim import vehicles
+from apfnav.sim.controllers import potential_config
+from apfnav.sim.world import (
+    Box,
+    Circle,
+    Cylinder,
+    Heightfield,
+    OBox,
+    Point,
+    Polygon,
+    Prism,
+    Sphere,
+    World,
+)
 
 __all__ = [
     "DEFAULT_BEAMS",
@@ -76,13 +96,8 @@ __all__ = [
     "scenario_error",
 ]
 
-#: One validation problem: (field path in TOML terms, message).
-Problem = tuple[str, str]
-
 #: Version tag mixed into :meth:`Scenario.scenario_hash`; bump when the meaning of a field changes.
 _HASH_VERSION = "apfnav-scenario-v1"
-
-_PROBLEMS = "apfnav_problems"  # error type of our cross-field PydanticCustomError
 
 
 # --------------------------------------------------------------------------------------
@@ -117,15 +132,6 @@ def _thaw(value: Any) -> Any:
 Vec = Annotated[tuple[float, ...], BeforeValidator(_as_tuple)]
 #: An array of arrays of numbers.
 VecList = Annotated[tuple[Vec, ...], BeforeValidator(_as_tuple)]
-
-
-def _problems(problems: Sequence[Problem]) -> None:
-    """Raise the collected cross-field problems of one model (paths relative to it)."""
-    if problems:
-        summary = "; ".join(f"{p}: {m}" if p else m for p, m in problems)
-        raise PydanticCustomError(
-            _PROBLEMS, "{summary}", {"summary": summary, "problems": list(problems)}
-        )
 
 
 def _fmt(x: float) -> str:
@@ -256,13 +262,11 @@ class VehicleSpec(_Model):
                 _check_len(problems, "current", self.current, 3, "[x, y, z] (m/s)")
         if self.fin_max_deg is not None and self.model != "auv":
             problems.append(("fin_max_deg", f"only the auv model has fins, not {self.model!r}"))
-        _problems(problems)
+        raise_problems(problems)
         return self
 
     def model_problems(self) -> list[Problem]:
         """What the vehicle model itself rejects (e.g. an AUV speed outside its envelope)."""
-        from apfnav.sim import vehicles
-
         try:
             if self.model == "auv":
                 kwargs: dict[str, Any] = {"speed": self.speed, "radius": self.radius}
@@ -370,7 +374,7 @@ class SensorSpec(_Model):
             problems.append(("beams", f"only a beams sensor takes beams, not {self.model!r}"))
         if not self.beams:
             problems.append(("beams", "needs at least one beam"))
-        _problems(problems)
+        raise_problems(problems)
         return self
 
     @property
@@ -385,8 +389,21 @@ class SensorSpec(_Model):
 
 
 class _Obstacle(_Model):
+    """What every obstacle spec shares: the dimensions it works in, one ``after`` check
+    (:meth:`geometry_problems`, raised together) and :meth:`build`."""
+
     #: Dimensions a scenario may have to use this obstacle type.
     DIMENSIONS: ClassVar[frozenset[int]] = frozenset({3})
+
+    @model_validator(mode="after")
+    def _check(self) -> _Obstacle:
+        raise_problems(self.geometry_problems())
+        return self
+
+    def geometry_problems(self) -> list[Problem]:
+        """The rules across this obstacle's fields that pydantic cannot express (paths
+        relative to the obstacle); none by default."""
+        return []
 
     def build(self) -> Any:  # pragma: no cover - overridden
         """The :mod:`apfnav.sim.world` object, in metres and radians."""
@@ -400,16 +417,12 @@ class SphereSpec(_Obstacle):
     center: Vec = Field(description="centre [x, y, z], m")
     radius: float = Field(gt=0, description="radius, m, > 0")
 
-    @model_validator(mode="after")
-    def _check(self) -> SphereSpec:
+    def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
         _check_len(problems, "center", self.center, 3, "[x, y, z]")
-        _problems(problems)
-        return self
+        return problems
 
     def build(self):
-        from apfnav.sim.world import Sphere
-
         return Sphere(np.array(self.center, dtype=float), self.radius)
 
 
@@ -420,8 +433,7 @@ class BoxSpec(_Obstacle):
     min: Vec = Field(description="minimum corner [x, y, z], m")
     max: Vec = Field(description="maximum corner [x, y, z], m, > min on every axis")
 
-    @model_validator(mode="after")
-    def _check(self) -> BoxSpec:
+    def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
         ok = _check_len(problems, "min", self.min, 3, "[x, y, z]")
         ok = _check_len(problems, "max", self.max, 3, "[x, y, z]") and ok
@@ -431,12 +443,9 @@ class BoxSpec(_Obstacle):
                     problems.append(
                         ("max", f"max.{axis} ({_fmt(hi)}) must be > min.{axis} ({_fmt(lo)})")
                     )
-        _problems(problems)
-        return self
+        return problems
 
     def build(self):
-        from apfnav.sim.world import Box
-
         return Box(np.array(self.min, dtype=float), np.array(self.max, dtype=float))
 
 
@@ -448,16 +457,14 @@ class OBoxSpec(_Obstacle):
     size: Vec = Field(description="full edge lengths [lx, ly, lz], m, each > 0")
     yaw_deg: float = Field(0.0, description="rotation about +z, deg, from +x towards +y")
 
-    @model_validator(mode="after")
-    def _check(self) -> OBoxSpec:
+    def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
         _check_len(problems, "center", self.center, 3, "[x, y, z]")
         if _check_len(problems, "size", self.size, 3, "[lx, ly, lz]"):
             for i, s in enumerate(self.size):
                 if not s > 0:
                     problems.append((f"size[{i}]", f"must be > 0, got {_fmt(s)}"))
-        _problems(problems)
-        return self
+        return problems
 
     @property
     def yaw(self) -> float:
@@ -465,8 +472,6 @@ class OBoxSpec(_Obstacle):
         return math.radians(self.yaw_deg)
 
     def build(self):
-        from apfnav.sim.world import OBox
-
         return OBox(np.array(self.center, dtype=float), np.array(self.size, dtype=float), self.yaw)
 
 
@@ -484,17 +489,13 @@ class CylinderSpec(_Obstacle):
     z_min: float = Field(description="bottom, m")
     z_max: float = Field(description="top, m, > z_min")
 
-    @model_validator(mode="after")
-    def _check(self) -> CylinderSpec:
+    def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
         _check_len(problems, "center", self.center, 2, "[x, y]")
         _z_range(problems, self.z_min, self.z_max)
-        _problems(problems)
-        return self
+        return problems
 
     def build(self):
-        from apfnav.sim.world import Cylinder
-
         return Cylinder(np.array(self.center, dtype=float), self.radius, self.z_min, self.z_max)
 
 
@@ -506,16 +507,12 @@ class PrismSpec(_Obstacle):
     z_min: float = Field(description="bottom, m")
     z_max: float = Field(description="top, m, > z_min")
 
-    @model_validator(mode="after")
-    def _check(self) -> PrismSpec:
+    def geometry_problems(self) -> list[Problem]:
         problems = _polygon_problems(self.vertices, "vertices")
         _z_range(problems, self.z_min, self.z_max)
-        _problems(problems)
-        return self
+        return problems
 
     def build(self):
-        from apfnav.sim.world import Prism
-
         return Prism(np.array(self.vertices, dtype=float), self.z_min, self.z_max)
 
 
@@ -530,8 +527,7 @@ class HeightfieldSpec(_Obstacle):
         "rectangular, at least 2 x 2"
     )
 
-    @model_validator(mode="after")
-    def _check(self) -> HeightfieldSpec:
+    def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
         _check_len(problems, "origin", self.origin, 2, "[x, y]")
         if len(self.heights) < 2:
@@ -545,8 +541,7 @@ class HeightfieldSpec(_Obstacle):
                     problems.append(
                         (f"heights[{i}]", f"ragged: this row has {len(row)}, heights[0] has {n}")
                     )
-        _problems(problems)
-        return self
+        return problems
 
     @property
     def extent(self) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -558,8 +553,6 @@ class HeightfieldSpec(_Obstacle):
         )
 
     def build(self):
-        from apfnav.sim.world import Heightfield
-
         return Heightfield(
             np.array(self.origin, dtype=float), self.spacing, np.array(self.heights, dtype=float)
         )
@@ -575,8 +568,6 @@ class PointSpec(_Obstacle):
     radius: float = Field(0.1, gt=0, description="radius, m, > 0")
 
     def build(self):
-        from apfnav.sim.world import Point
-
         return Point(np.array(self.position, dtype=float), radius=self.radius)
 
 
@@ -589,16 +580,12 @@ class CircleSpec(_Obstacle):
     center: Vec = Field(description="centre [x, y], m")
     radius: float = Field(gt=0, description="radius, m, > 0")
 
-    @model_validator(mode="after")
-    def _check(self) -> CircleSpec:
+    def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
         _check_len(problems, "center", self.center, 2, "[x, y]")
-        _problems(problems)
-        return self
+        return problems
 
     def build(self):
-        from apfnav.sim.world import Circle
-
         return Circle(np.array(self.center, dtype=float), self.radius)
 
 
@@ -610,14 +597,10 @@ class PolygonSpec(_Obstacle):
     type: Literal["polygon"]
     vertices: VecList = Field(description="[[x, y], ...], m, >= 3, not self-crossing")
 
-    @model_validator(mode="after")
-    def _check(self) -> PolygonSpec:
-        _problems(_polygon_problems(self.vertices, "vertices"))
-        return self
+    def geometry_problems(self) -> list[Problem]:
+        return _polygon_problems(self.vertices, "vertices")
 
     def build(self):
-        from apfnav.sim.world import Polygon
-
         return Polygon(np.array(self.vertices, dtype=float))
 
 
@@ -688,6 +671,18 @@ class Scenario(_Model):
         default_factory=dict, description="[sequential] overrides of SequentialConfig fields"
     )
 
+    @field_validator("controller", mode="before")
+    @classmethod
+    def _preset(cls, v: Any) -> Any:
+        """``preset = "NAME"`` stands for that preset's fields (:mod:`apfnav.presets`), the
+        table's other keys on top."""
+        if isinstance(v, dict) and "preset" in v:
+            try:
+                return expand_preset(v)
+            except ConfigError as exc:
+                raise PydanticCustomError("preset", str(exc)) from None
+        return v
+
     @field_validator("name", "description")
     @classmethod
     def _one_line(cls, v: str) -> str:
@@ -757,13 +752,11 @@ class Scenario(_Model):
         problems += _override_problems("sequential", self.sequential)
         if geometry_ok and self.obstacles:
             problems += self._clearance_problems()
-        _problems(problems)
+        raise_problems(problems)
         return self
 
     def _clearance_problems(self) -> list[Problem]:
         """Start clearance >= vehicle.radius and goal outside, for every obstacle."""
-        from apfnav.errors import ConfigError
-
         out: list[Problem] = []
         start = self.start_position
         goal = self.goal_position
@@ -806,7 +799,7 @@ class Scenario(_Model):
                 ``problems`` attribute lists ``(field, message)`` pairs.
         """
         if not isinstance(data, dict):
-            raise scenario_error(source, [("", f"expected a table, got {_type_name(data)}")])
+            raise scenario_error(source, [("", f"expected a table, got {type_name(data)}")])
         try:
             return cls.model_validate(data)
         except ValidationError as exc:
@@ -829,36 +822,33 @@ class Scenario(_Model):
         """Initial heading, rad."""
         return self.start.heading
 
-    @property
-    def controller_period(self) -> float:
-        """Seconds between controller updates (1 / controller_rate)."""
-        return 1.0 / self.controller_rate
-
     def build_world(self):
         """The :class:`apfnav.sim.world.World` of this scenario (metres, radians, numpy)."""
-        from apfnav.sim.world import World
-
         return World([ob.build() for ob in self.obstacles], self.dimension)
 
     def controller_overrides(self) -> dict[str, Any]:
         """The ``[controller]`` table as keyword arguments for ``ControllerConfig`` (a new
         dict; arrays as tuples; ``<name>_deg`` file keys, if the config defines any,
         converted to ``<name>`` in radians). The file's own table is ``self.controller``."""
-        return _table_kwargs("controller", self.controller)
+        return table_kwargs(ControllerConfig, self.controller)
 
     def sequential_overrides(self) -> dict[str, Any]:
         """The ``[sequential]`` table as keyword arguments for ``SequentialConfig`` (a new
         dict; ``turn_angle_deg`` etc. converted to ``turn_angle`` in radians). The file's
         own table is ``self.sequential``."""
-        return _table_kwargs("sequential", self.sequential)
+        return table_kwargs(SequentialConfig, self.sequential)
 
-    def controller_config(self):
-        """The ``ControllerConfig`` with this scenario's ``[controller]`` overrides."""
-        return _from_table(_config_class("controller"), self.controller)
+    def controller_config(self, overrides: dict[str, Any] | None = None) -> ControllerConfig:
+        """The ``ControllerConfig`` the simulator's ``potential`` and ``plain`` controllers
+        use on this scenario: the vehicle's and the sensor's facts (``sensor_range``,
+        ``reaction_distance``, ``deadlock_window``, see
+        :func:`apfnav.sim.simulate.vehicle_hints`), then the ``[controller]`` table, then
+        ``overrides``: a team reusing it in its own loop gets the simulator's scales."""
+        return potential_config(self, overrides)
 
     def sequential_config(self):
         """The ``SequentialConfig`` with this scenario's ``[sequential]`` overrides."""
-        return _from_table(_config_class("sequential"), self.sequential)
+        return from_table(SequentialConfig, self.sequential)
 
     # ---- serialisation ---------------------------------------------------------------
 
@@ -891,8 +881,6 @@ class Scenario(_Model):
 
     def to_toml(self) -> str:
         """This scenario as TOML text (``parse_scenario(s.to_toml()) == s``)."""
-        from apfnav.scenarios.loader import dump_toml
-
         return dump_toml(self.to_toml_dict())
 
     def __hash__(self) -> int:
@@ -915,140 +903,24 @@ def _dims_text(dims: frozenset[int]) -> str:
 # [controller] / [sequential] overrides
 # --------------------------------------------------------------------------------------
 
-#: section → (modules to try in order, class name)
-_OVERRIDE_TARGETS = {
-    "controller": (("apfnav.control.controller", "apfnav.control.config"), "ControllerConfig"),
-    "sequential": (("apfnav.baselines.sequential",), "SequentialConfig"),
+#: section → the config class its table overrides
+_OVERRIDE_TARGETS: dict[str, type] = {
+    "controller": ControllerConfig,
+    "sequential": SequentialConfig,
 }
-
-
-def _config_class(section: str) -> type:
-    """The config dataclass a section overrides (imported lazily)."""
-    import importlib
-
-    modules, cls_name = _OVERRIDE_TARGETS[section]
-    errors = []
-    for module in modules:
-        try:
-            return getattr(importlib.import_module(module), cls_name)
-        except (ImportError, AttributeError) as exc:
-            errors.append(f"{module}: {exc}")
-    raise ImportError(f"cannot import {cls_name} ({'; '.join(errors)})")
-
-
-def _config_fields(cls: type) -> list[str]:
-    if dataclasses.is_dataclass(cls):
-        return [f.name for f in dataclasses.fields(cls) if f.init]
-    params = inspect.signature(cls).parameters.values()
-    return [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
-
-
-def _file_keys(cls: type) -> list[str]:
-    """Keys a file table may use: ``cls.file_keys()`` if the config defines it (e.g. angles
-    as ``<name>_deg``), else the constructor's parameters."""
-    keys = getattr(cls, "file_keys", None)
-    return list(keys()) if callable(keys) else _config_fields(cls)
-
-
-def _from_table(cls: type, table: dict[str, Any]) -> Any:
-    """The config built from a file table: ``cls.from_table`` if defined, else ``cls(**)``."""
-    build = getattr(cls, "from_table", None)
-    return build(dict(table)) if callable(build) else cls(**table)
-
-
-def _table_kwargs(section: str, table: dict[str, Any]) -> dict[str, Any]:
-    """A validated file table as constructor keyword arguments (degrees → radians)."""
-    if not table:
-        return {}
-    cls = _config_class(section)
-    if not callable(getattr(cls, "from_table", None)):
-        return dict(table)
-    config = _from_table(cls, table)
-    return {
-        name: getattr(config, name)
-        for name in _config_fields(cls)
-        if name in table or f"{name}_deg" in table
-    }
 
 
 def _override_problems(section: str, overrides: dict[str, Any]) -> list[Problem]:
     """Unknown keys and bad values of a ``[controller]`` or ``[sequential]`` table."""
-    if not overrides:
-        return []
-    from apfnav.errors import ConfigError
-
-    try:
-        cls = _config_class(section)
-    except ImportError as exc:  # pragma: no cover - only in a partial installation
-        return [(section, f"cannot check the overrides: {exc}")]
-    cls_name = cls.__name__
-    valid = _file_keys(cls)
-    out: list[Problem] = []
-    for key in overrides:
-        if key not in valid:
-            out.append((f"{section}.{key}", _unknown_key_text(key, valid, f"{cls_name} parameter")))
-    if out:
-        return out
-    for key, value in overrides.items():
-        try:
-            _from_table(cls, {key: value})
-        except (ConfigError, TypeError, ValueError) as exc:
-            out.append((f"{section}.{key}", _strip_name(str(exc), key)))
-    if out:
-        return out
-    try:
-        _from_table(cls, overrides)
-    except (ConfigError, TypeError, ValueError) as exc:
-        named = [k for k in overrides if re.search(rf"\b{re.escape(k)}\b", str(exc))]
-        if len(named) == 1:
-            out.append((f"{section}.{named[0]}", _strip_name(str(exc), named[0])))
-        else:
-            out.append((section, str(exc)))
-    return out
-
-
-def _strip_name(message: str, key: str) -> str:
-    """``"w_o: expected ..."`` → ``"expected ..."`` (the path already names the key)."""
-    prefix = f"{key}: "
-    return message[len(prefix) :] if message.startswith(prefix) else message
+    return [
+        (f"{section}.{key}" if key else section, message)
+        for key, message in override_problems(_OVERRIDE_TARGETS[section], overrides)
+    ]
 
 
 # --------------------------------------------------------------------------------------
 # pydantic errors → problems
 # --------------------------------------------------------------------------------------
-
-
-def _type_name(value: Any) -> str:
-    """The TOML name of a value's type."""
-    if isinstance(value, bool):
-        return "boolean"
-    if isinstance(value, int):
-        return "integer"
-    if isinstance(value, float):
-        return "float"
-    if isinstance(value, str):
-        return "string"
-    if isinstance(value, list | tuple):
-        return "array"
-    if isinstance(value, dict):
-        return "table"
-    return type(value).__name__
-
-
-def _got(value: Any) -> str:
-    text = repr(value)
-    if len(text) > 60:
-        text = text[:57] + "..."
-    if isinstance(value, dict | list | tuple):
-        return f"got {_type_name(value)}"
-    return f"got {_type_name(value)} {text}"
-
-
-def _unknown_key_text(key: str, valid: Iterable[str], noun: str = "key", where: str = "") -> str:
-    valid = list(valid)
-    close = difflib.get_close_matches(key, valid, n=1, cutoff=0.6)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
-    return f"unknown {noun} {key!r}{where}{hint} (valid: {', '.join(valid)})"
 
 
 def _unwrap(annotation: Any) -> Any:
@@ -1121,14 +993,6 @@ def _expected(ann: Any) -> str:
 _TABLES = ("a table", "an array of tables")
 
 
-def _join(path: str, part: str | int) -> str:
-    if isinstance(part, int):
-        return f"{path}[{part}]"
-    if part.startswith("["):
-        return f"{path}{part}"
-    return f"{path}.{part}" if path else part
-
-
 def _path(loc: Sequence[str | int]) -> str:
     """A raw pydantic ``loc`` as a TOML field path (drops discriminated-union tags)."""
     out = ""
@@ -1141,7 +1005,7 @@ def _path(loc: Sequence[str | int]) -> str:
             and _is_obstacle_union(loc[:i])
         ):
             continue
-        out = _join(out, part)
+        out = join_path(out, part)
     return out
 
 
@@ -1171,7 +1035,7 @@ def _message(err: dict[str, Any]) -> str:
         if isinstance(parent, type) and issubclass(parent, BaseModel):
             valid = list(parent.model_fields)
             noun, where = _where(loc[:-1], parent)
-            return _unknown_key_text(str(loc[-1]), valid, noun, where)
+            return unknown_key_text(str(loc[-1]), valid, noun, where)
         return "unknown key"
     if kind in {
         "float_type",
@@ -1191,16 +1055,16 @@ def _message(err: dict[str, Any]) -> str:
         hint = ""
         if expected == "an array of tables" and isinstance(value, dict):
             hint = f" (write a [[{_path(loc)}]] header for each entry)"
-        return f"expected {expected}, {_got(value)}{hint}{description}"
+        return f"expected {expected}, {got(value)}{hint}{description}"
     if kind == "literal_error":
         expected = _expected(ann) if ann is not None else str(ctx.get("expected", "?"))
-        return f"expected {expected}, {_got(value)}"
+        return f"expected {expected}, {got(value)}"
     if kind == "union_tag_invalid":
         return f"unknown obstacle type {ctx.get('tag')!r}; expected one of {_OBSTACLE_LIST}"
     if kind == "union_tag_not_found":
         return f"required key is missing; expected one of {_OBSTACLE_LIST}"
     if kind == "finite_number":
-        return f"expected a finite number, {_got(value)}"
+        return f"expected a finite number, {got(value)}"
     bounds = {
         "greater_than": ("gt", ">"),
         "greater_than_equal": ("ge", ">="),
@@ -1238,30 +1102,16 @@ def problems_from_validation_error(exc: ValidationError) -> list[Problem]:
     for err in exc.errors(include_url=False):
         base = _path(err["loc"])
         if err["type"] in ("union_tag_invalid", "union_tag_not_found"):
-            base = _join(base, "type")
-        if err["type"] == _PROBLEMS:
+            base = join_path(base, "type")
+        if err["type"] == PROBLEMS:
             for sub, msg in err["ctx"]["problems"]:
-                out.append((_join(base, sub) if sub else base, msg))
+                out.append((join_path(base, sub) if sub else base, msg))
         else:
             out.append((base, _message(err)))
     return out
 
 
-def format_problems(source: str, problems: Sequence[Problem]) -> str:
-    """The text of a :class:`ScenarioError`: one ``source: field: message`` line each."""
-    lines = [
-        f"{source}: {field}: {msg}" if field else f"{source}: {msg}" for field, msg in problems
-    ]
-    if len(lines) == 1:
-        return lines[0]
-    return f"{source}: {len(lines)} problems in the scenario:\n" + "\n".join(
-        "  " + line for line in lines
-    )
-
-
 def scenario_error(source: str, problems: Sequence[Problem]) -> ScenarioError:
-    """A :class:`ScenarioError` with ``source`` and ``problems`` attributes."""
-    err = ScenarioError(format_problems(source, problems))
-    err.source = source  # type: ignore[attr-defined]
-    err.problems = list(problems)  # type: ignore[attr-defined]
-    return err
+    """A :class:`ScenarioError` with ``source`` and ``problems`` attributes; its text is
+    :func:`format_problems` of them."""
+    return problems_error(ScenarioError, source, problems, "scenario")

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 from apfnav.errors import ConfigError
+from apfnav.sim.checks import finite_number
 
 __all__ = ["HeadingDepthAutopilot"]
 
@@ -32,17 +33,6 @@ def _wrap(a: float) -> float:
 
 def _clip(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
-
-
-def _gain(value, name: str, *, positive: bool = False) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}") from exc
-    if isinstance(value, bool) or not math.isfinite(x) or x < 0.0 or (positive and x == 0.0):
-        what = "> 0" if positive else ">= 0"
-        raise ConfigError(f"{name} must be a finite number {what}, got {value!r}")
-    return x
 
 
 class HeadingDepthAutopilot:
@@ -104,26 +94,26 @@ class HeadingDepthAutopilot:
         path_rate_max: float = math.radians(8.0),
         setpoint_tau: float = 2.0,
     ) -> None:
-        self.kp_heading = _gain(kp_heading, "kp_heading")
-        self.kd_heading = _gain(kd_heading, "kd_heading")
-        self.ki_heading = _gain(ki_heading, "ki_heading")
-        self.kp_pitch = _gain(kp_pitch, "kp_pitch")
-        self.kd_pitch = _gain(kd_pitch, "kd_pitch")
-        self.ki_pitch = _gain(ki_pitch, "ki_pitch")
-        self.kp_path = _gain(kp_path, "kp_path")
-        self.ki_path = _gain(ki_path, "ki_path")
-        self.max_pitch = _gain(max_pitch, "max_pitch", positive=True)
+        self.kp_heading = finite_number(kp_heading, "kp_heading", low=0)
+        self.kd_heading = finite_number(kd_heading, "kd_heading", low=0)
+        self.ki_heading = finite_number(ki_heading, "ki_heading", low=0)
+        self.kp_pitch = finite_number(kp_pitch, "kp_pitch", low=0)
+        self.kd_pitch = finite_number(kd_pitch, "kd_pitch", low=0)
+        self.ki_pitch = finite_number(ki_pitch, "ki_pitch", low=0)
+        self.kp_path = finite_number(kp_path, "kp_path", low=0)
+        self.ki_path = finite_number(ki_path, "ki_path", low=0)
+        self.max_pitch = finite_number(max_pitch, "max_pitch", positive=True)
         if self.max_pitch >= 0.5 * _PI:
             raise ConfigError(f"max_pitch must be in (0, pi/2) rad, got {max_pitch!r}")
-        self.fin_max = _gain(fin_max, "fin_max", positive=True)
-        self.kp_speed = _gain(kp_speed, "kp_speed")
-        self.ki_speed = _gain(ki_speed, "ki_speed")
-        self.drag_coefficient = _gain(drag_coefficient, "drag_coefficient")
-        self.thrust_min = _gain(thrust_min, "thrust_min")
-        self.thrust_max = _gain(thrust_max, "thrust_max", positive=True)
-        self.heading_rate_max = _gain(heading_rate_max, "heading_rate_max", positive=True)
-        self.path_rate_max = _gain(path_rate_max, "path_rate_max", positive=True)
-        self.setpoint_tau = _gain(setpoint_tau, "setpoint_tau")
+        self.fin_max = finite_number(fin_max, "fin_max", positive=True)
+        self.kp_speed = finite_number(kp_speed, "kp_speed", low=0)
+        self.ki_speed = finite_number(ki_speed, "ki_speed", low=0)
+        self.drag_coefficient = finite_number(drag_coefficient, "drag_coefficient", low=0)
+        self.thrust_min = finite_number(thrust_min, "thrust_min", low=0)
+        self.thrust_max = finite_number(thrust_max, "thrust_max", positive=True)
+        self.heading_rate_max = finite_number(heading_rate_max, "heading_rate_max", positive=True)
+        self.path_rate_max = finite_number(path_rate_max, "path_rate_max", positive=True)
+        self.setpoint_tau = finite_number(setpoint_tau, "setpoint_tau", low=0)
         if self.thrust_min >= self.thrust_max:
             raise ConfigError(
                 f"thrust_min must be < thrust_max, got {thrust_min!r} >= {thrust_max!r}"

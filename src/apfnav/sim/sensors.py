@@ -30,8 +30,9 @@ from typing import Any
 import numpy as np
 
 from apfnav.errors import ConfigError, InputError
+from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
-from apfnav.sim.world import World
+from apfnav.sim.world import Circle, Point, World
 
 __all__ = [
     "Detections",
@@ -214,12 +215,15 @@ class _Sensor:
 
     def __init__(self, range: float, noise_std: float, dropout: float, false_rate: float):
         name = type(self).__name__
-        object.__setattr__(self, "max_range", _number(name, "range", range, low=0.0, open_low=True))
-        object.__setattr__(self, "noise_std", _number(name, "noise_std", noise_std, low=0.0))
-        object.__setattr__(self, "dropout", _number(name, "dropout", dropout, low=0.0, high=1.0))
-        object.__setattr__(
-            self, "false_rate", _number(name, "false_rate", false_rate, low=0.0, high=1.0)
-        )
+        checked = {
+            "max_range": finite_number(range, "range", owner=name, low=0.0, open_low=True),
+            "noise_std": finite_number(noise_std, "noise_std", owner=name, low=0.0),
+            "dropout": finite_number(dropout, "dropout", owner=name, low=0.0, high=1.0),
+            "false_rate": finite_number(false_rate, "false_rate", owner=name, low=0.0,
+                                        high=1.0),
+        }
+        for key, value in checked.items():
+            object.__setattr__(self, key, value)
 
     def __setattr__(self, key: str, value: Any) -> None:
         raise AttributeError(f"{type(self).__name__} is immutable")
@@ -286,32 +290,6 @@ class _Sensor:
         keep = np.flatnonzero(hit)
         r = measured[keep]
         return Detections(pos + r[:, None] * dirs[keep], beams[keep], r)
-
-
-def _number(
-    owner: str,
-    name: str,
-    value: Any,
-    *,
-    low: float,
-    high: float | None = None,
-    open_low: bool = False,
-) -> float:
-    """A validated finite float in the given range, or ConfigError naming the argument."""
-    lo = f"> {low}" if open_low else f">= {low}"
-    what = f"a finite number {lo}" + (f" and <= {high}" if high is not None else "")
-    if isinstance(value, bool):
-        raise ConfigError(f"{owner}.{name}: expected {what}, got {value!r}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{owner}.{name}: expected {what}, got {value!r}") from None
-    ok = math.isfinite(x) and (x > low if open_low else x >= low)
-    if high is not None:
-        ok = ok and x <= high
-    if not ok:
-        raise ConfigError(f"{owner}.{name}: expected {what}, got {value!r}")
-    return x
 
 
 def _count(owner: str, name: str, value: Any) -> int:
@@ -438,7 +416,8 @@ class LidarSensor(_Sensor):
         false_rate: float = 0.0,
     ):
         super().__init__(range, noise_std, dropout, false_rate)
-        fov = _number("LidarSensor", "fov", fov, low=0.0, high=2.0 * math.pi, open_low=True)
+        fov = finite_number(fov, "fov", owner="LidarSensor", low=0.0, high=2.0 * math.pi,
+                            open_low=True)
         n = _count("LidarSensor", "rays", rays)
         if n == 1:
             offsets = np.zeros(1)
@@ -536,15 +515,14 @@ def _disc_table(world: World) -> tuple[np.ndarray, np.ndarray, World | None]:
         return _DISC_TABLES[world]
     except (KeyError, TypeError):
         pass
-    from apfnav.sim.world import Circle, Point
-
     discs, others = [], []
     for ob in world.obstacles:
         if isinstance(ob, Circle | Point) and ob.dimension == 2:
             discs.append(ob)
         else:
             others.append(ob)
-    C = np.array([ob._center for ob in discs], dtype=float).reshape(-1, 2)
+    C = np.array([ob.center if isinstance(ob, Circle) else ob.position for ob in discs],
+                 dtype=float).reshape(-1, 2)
     r = np.array([ob.radius for ob in discs], dtype=float)
     entry = (C, r, World(tuple(others), world.dimension) if others else None)
     with contextlib.suppress(TypeError):  # an unhashable world: no cache

@@ -17,22 +17,20 @@ from typing import Any
 
 import numpy as np
 
-from apfnav.baselines.sequential import SequentialConfig, SequentialOperation
-from apfnav.control.config import ControllerConfig
-from apfnav.control.controller import AvoidanceController, PlainPotential
-from apfnav.errors import ConfigError
+from apfnav.control.controller import Command
+from apfnav.errors import ConfigError, InputError
+from apfnav.sim import controllers as _registry
+from apfnav.sim import sensors
+from apfnav.sim.build import make_vehicle, vehicle_hints
 from apfnav.sim.metrics import compute_metrics
 from apfnav.sim.trajectory import Trajectory, TrajectoryRecorder
 
 __all__ = ["CONTROLLERS", "SimResult", "simulate", "make_controller", "make_vehicle",
            "make_sensor", "vehicle_hints"]
 
-CONTROLLERS = {
-    "potential": "the paper's control logic: memory, adapted weights, deadlock escape",
-    "plain": "eq. 1-4 alone on the current detections, fixed weights (textbook reference)",
-    "sequential": "sequential operation: turn, up, straight, down (3D only)",
-}
-"""Controller names accepted by :func:`simulate`, with a one-line description."""
+CONTROLLERS = _registry.RegistryView("description")
+"""The registered controller names (see :mod:`apfnav.control.registry`), each with its
+one-line description; :func:`simulate` also takes ``"package.module:factory"``."""
 
 
 @dataclass(frozen=True)
@@ -66,77 +64,45 @@ class SimResult:
         return plot_result(self, path, **kwargs)
 
 
-def vehicle_hints(scenario: Any, vehicle: Any = None) -> dict[str, float]:
-    """Controller parameters that are facts of the vehicle and its sensor, not tuning.
-
-    ``sensor_range`` is the scenario's sensor range; ``reaction_distance`` (m) and a
-    ``deadlock_window`` (s) of at least ``reaction_time`` come from the vehicle model when
-    it defines them (a torpedo AUV needs about its turning radius to react and about half
-    a turn's time before "no progress" means a deadlock).
-    """
-    hints: dict[str, float] = {"sensor_range": float(scenario.sensor.range)}
-    if vehicle is None:
-        vehicle = make_vehicle(scenario)
-    reaction = getattr(vehicle, "reaction_distance", None)
-    if reaction is not None:
-        hints["reaction_distance"] = float(reaction)
-    reaction_time = getattr(vehicle, "reaction_time", None)
-    if reaction_time is not None:
-        hints["deadlock_window"] = max(ControllerConfig.deadlock_window, float(reaction_time))
-    return hints
-
-
-def make_controller(name: str, scenario: Any, overrides: dict[str, Any] | None = None,
+def make_controller(name: Any, scenario: Any, overrides: dict[str, Any] | None = None,
                     vehicle: Any = None):
-    """The controller ``name`` (see :data:`CONTROLLERS`) configured for ``scenario``.
+    """The controller ``name`` (a registered name, an entry or ``"package.module:factory"``,
+    see :func:`apfnav.control.registry.resolve`) built for ``scenario``:
+    ``factory(scenario, **overrides)``.
 
-    Starts from :func:`vehicle_hints` (sensor range, vehicle reaction distance), then the
-    scenario's ``[controller]`` (or ``[sequential]``) table, then ``overrides``.
+    The built-in potential controllers start from :func:`vehicle_hints` (sensor range,
+    vehicle reaction distance; from ``vehicle`` when given), then the scenario's
+    ``[controller]`` table, then ``overrides``; sequential operation from its
+    ``[sequential]`` table, then ``overrides`` (see :mod:`apfnav.sim.controllers`).
     """
-    goal = scenario.goal_position
-    if name in ("potential", "plain"):
-        values = vehicle_hints(scenario, vehicle)
-        values.update(scenario.controller_overrides())
-        values.update(overrides or {})
-        cfg = ControllerConfig().with_overrides(**values)
-        return (AvoidanceController if name == "potential" else PlainPotential)(cfg, goal)
-    if name == "sequential":
-        if scenario.dimension != 3:
-            raise ConfigError("controller: 'sequential' moves up and down and needs a 3D scenario")
-        values = dict(scenario.sequential_overrides())  # radians, constructor keywords
-        values.update(overrides or {})
-        return SequentialOperation(SequentialConfig().with_overrides(**values), goal)
-    raise ConfigError(
-        f"controller: expected one of {', '.join(CONTROLLERS)}, got {name!r}"
-    )
+    return _registry.resolve(name).build(scenario, overrides, vehicle)
 
 
-def make_vehicle(scenario: Any):
-    """The vehicle of ``scenario.vehicle``, reset at the start pose."""
-    from apfnav.sim.vehicles import AUV, PointVehicle, Unicycle
-
-    v = scenario.vehicle
-    if v.model == "point":
-        vehicle = PointVehicle(dimension=scenario.dimension, speed=v.speed, radius=v.radius)
-    elif v.model == "auv":
-        kwargs: dict[str, Any] = {"speed": v.speed, "radius": v.radius}
-        if v.current is not None:
-            kwargs["current"] = tuple(v.current)
-        if v.fin_max is not None:
-            kwargs["fin_max"] = v.fin_max
-        vehicle = AUV(**kwargs)
-    elif v.model == "unicycle":
-        vehicle = Unicycle(speed=v.speed, radius=v.radius)
-    else:  # pragma: no cover - the schema rejects other names
-        raise ConfigError(f"vehicle.model: unknown model {v.model!r}")
-    vehicle.reset(scenario.start_position, yaw=scenario.heading)
-    return vehicle
+def _command(cmd: Any, dimension: int, who: str) -> Command:
+    """``cmd`` as a :class:`Command` (a user's command object may carry only a
+    ``direction``), its direction checked to be a finite unit vector."""
+    if type(cmd) is not Command:
+        d = getattr(cmd, "direction", None)
+        if d is None:
+            raise InputError(f"controller {who!r}: step() returned {type(cmd).__name__}, "
+                             "expected an object with a 'direction'")
+        speed = getattr(cmd, "speed", None)
+        cmd = Command(np.asarray(d, dtype=float), str(getattr(cmd, "mode", "track")),
+                      float(getattr(cmd, "w_d", math.nan)),
+                      int(getattr(cmd, "memory_size", 0)), int(getattr(cmd, "escapes", 0)),
+                      1.0 if speed is None else float(speed))
+    d = cmd.direction
+    if type(d) is not np.ndarray:  # a user's Command with a list, say
+        d = np.asarray(d, dtype=float)
+        cmd = Command(d, cmd.mode, cmd.w_d, cmd.memory_size, cmd.escapes, cmd.speed)
+    if d.shape != (dimension,) or not abs(float(d @ d) - 1.0) <= 1e-6:
+        raise InputError(f"controller {who!r}: expected a finite unit direction of shape "
+                         f"({dimension},), got {np.asarray(d).tolist()}")
+    return cmd
 
 
 def make_sensor(scenario: Any):
     """The sensor of ``scenario.sensor``."""
-    from apfnav.sim import sensors
-
     s = scenario.sensor
     common = {"range": s.range, "noise_std": s.noise_std, "dropout": s.dropout,
               "false_rate": s.false_rate}
@@ -152,7 +118,7 @@ def make_sensor(scenario: Any):
 
 def simulate(
     scenario: Any,
-    controller: str = "potential",
+    controller: Any = "potential",
     seed: int = 0,
     *,
     overrides: dict[str, Any] | None = None,
@@ -161,23 +127,42 @@ def simulate(
     """Run ``scenario`` with ``controller`` until arrival, collision or timeout.
 
     Args:
-        scenario: a :class:`~apfnav.scenarios.Scenario`, a built-in name or a TOML path.
-        controller: ``"potential"``, ``"plain"`` or ``"sequential"``.
+        scenario: a :class:`~apfnav.scenarios.Scenario` (:func:`apfnav.simulate`, in
+            :mod:`apfnav.scenarios.run`, also takes a built-in name or a TOML path).
+        controller: a registered name (``"potential"``, ``"plain"``, ``"sequential"``,
+            see :data:`CONTROLLERS`), a :class:`~apfnav.control.registry.ControllerEntry`,
+            ``"package.module:factory"`` (called as ``factory(scenario, **overrides)``),
+            or a controller object (``reset()`` is called first; its ``name`` attribute,
+            else its class name, names it in the result).
         seed: seed of the sensor's randomness (an int >= 0).
-        overrides: controller parameter overrides on top of the scenario's.
+        overrides: controller parameter overrides on top of the scenario's (the
+            factory's keyword parameters); not with a controller object.
         record_hits: keep every detection point in the trajectory (for plots).
     """
-    from apfnav.scenarios import Scenario, load_scenario
-
-    if not isinstance(scenario, Scenario):
-        scenario = load_scenario(scenario)
+    if not hasattr(scenario, "build_world"):  # a name or a path: loading is a layer above
+        raise ConfigError(
+            f"scenario: expected a Scenario (apfnav.simulate also takes a built-in name or "
+            f"a TOML path), got {scenario!r}"
+        )
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ConfigError(f"seed: expected an integer >= 0, got {seed!r}")
     wall0 = time.perf_counter()
     rng = np.random.default_rng(int(seed))
     world = scenario.build_world()
     vehicle = make_vehicle(scenario)
-    ctrl = make_controller(controller, scenario, overrides, vehicle)
+    if isinstance(controller, str | _registry.ControllerEntry):
+        entry = _registry.resolve(controller)
+        name, count_escapes = entry.name, entry.escapes
+        ctrl = entry.build(scenario, overrides, vehicle)
+    else:
+        if overrides:
+            raise ConfigError("overrides: expected none with a controller object (give "
+                              "the controller its parameters when constructing it)")
+        ctrl = controller
+        name = str(getattr(ctrl, "name", type(ctrl).__name__))
+        count_escapes = bool(getattr(ctrl, "counts_escapes", False))
+        ctrl.reset()
+    dim = int(scenario.dimension)
     sensor = make_sensor(scenario)
     goal = scenario.goal_position
     goal_r2 = scenario.goal.radius ** 2
@@ -198,7 +183,7 @@ def simulate(
         if k % every == 0:
             det = sensor.sense(world, state, rng)
             n_det = int(det.points.shape[0])
-            cmd = ctrl.step(state.position, det.points, state.t, state)
+            cmd = _command(ctrl.step(state.position, det.points, state.t, state), dim, name)
             if record_hits:
                 rec.record_hits(det.points)
         rec.record(state, cmd.mode, cmd.w_d, cmd.memory_size, n_det, cmd.escapes)
@@ -225,7 +210,7 @@ def simulate(
     traj = rec.freeze(scenario.dimension)
     metrics = compute_metrics(
         traj, world, goal, goal_radius=scenario.goal.radius, vehicle_radius=radius,
-        count_escapes=controller == "potential",
+        count_escapes=count_escapes,
     )
-    return SimResult(scenario, controller, int(seed), outcome, metrics, traj, world,
+    return SimResult(scenario, name, int(seed), outcome, metrics, traj, world,
                      time.perf_counter() - wall0)

@@ -30,6 +30,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from apfnav.errors import ConfigError, InputError
+from apfnav.sim.checks import finite_number
 
 __all__ = [
     "Obstacle",
@@ -75,23 +76,9 @@ def _config_vector(owner: str, name: str, value: Any, size: int | None = None) -
     return arr
 
 
-def _config_scalar(owner: str, name: str, value: Any, *, positive: bool = False) -> float:
-    """A finite float (``> 0`` if ``positive``), or ConfigError naming ``owner.name``."""
-    what = "a finite number > 0" if positive else "a finite number"
-    if isinstance(value, bool):
-        raise ConfigError(f"{owner}.{name}: expected {what}, got {value!r}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{owner}.{name}: expected {what}, got {value!r}") from None
-    if not math.isfinite(x) or (positive and x <= 0.0):
-        raise ConfigError(f"{owner}.{name}: expected {what}, got {value!r}")
-    return x
-
-
 def _config_z_range(owner: str, z_min: Any, z_max: Any) -> tuple[float, float]:
-    lo = _config_scalar(owner, "z_min", z_min)
-    hi = _config_scalar(owner, "z_max", z_max)
+    lo = finite_number(z_min, "z_min", owner=owner)
+    hi = finite_number(z_max, "z_max", owner=owner)
     if not lo < hi:
         raise ConfigError(f"{owner}.z_max: expected z_max > z_min = {lo}, got {hi}")
     return lo, hi
@@ -595,7 +582,8 @@ class Sphere(Obstacle):
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _config_vector("Sphere", "center", self.center, 3))
         object.__setattr__(
-            self, "radius", _config_scalar("Sphere", "radius", self.radius, positive=True)
+            self, "radius",
+            finite_number(self.radius, "radius", owner="Sphere", positive=True),
         )
         object.__setattr__(self, "_center", self.center)
         self._finalise(_ball_pieces(self.center, self.radius))
@@ -617,7 +605,8 @@ class Circle(Obstacle):
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _config_vector("Circle", "center", self.center, 2))
         object.__setattr__(
-            self, "radius", _config_scalar("Circle", "radius", self.radius, positive=True)
+            self, "radius",
+            finite_number(self.radius, "radius", owner="Circle", positive=True),
         )
         object.__setattr__(self, "_center", self.center)
         self._finalise(_ball_pieces(self.center, self.radius))
@@ -638,7 +627,8 @@ class Point(Obstacle):
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", _config_vector("Point", "position", self.position))
         object.__setattr__(
-            self, "radius", _config_scalar("Point", "radius", self.radius, positive=True)
+            self, "radius",
+            finite_number(self.radius, "radius", owner="Point", positive=True),
         )
         object.__setattr__(self, "_center", self.position)
         self._finalise(_ball_pieces(self.position, self.radius))
@@ -699,7 +689,7 @@ class OBox(Obstacle):
         size = _config_vector("OBox", "size", self.size, 3)
         if not np.all(size > 0.0):
             raise ConfigError(f"OBox.size: expected three lengths > 0, got {size.tolist()}")
-        yaw = _config_scalar("OBox", "yaw", self.yaw)
+        yaw = finite_number(self.yaw, "yaw", owner="OBox")
         object.__setattr__(self, "center", c)
         object.__setattr__(self, "size", size)
         object.__setattr__(self, "yaw", yaw)
@@ -732,7 +722,8 @@ class Cylinder(Obstacle):
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _config_vector("Cylinder", "center", self.center, 2))
         object.__setattr__(
-            self, "radius", _config_scalar("Cylinder", "radius", self.radius, positive=True)
+            self, "radius",
+            finite_number(self.radius, "radius", owner="Cylinder", positive=True),
         )
         lo, hi = _config_z_range("Cylinder", self.z_min, self.z_max)
         object.__setattr__(self, "z_min", lo)
@@ -833,7 +824,7 @@ class Heightfield(Obstacle):
 
     def __post_init__(self) -> None:
         origin = _config_vector("Heightfield", "origin", self.origin, 2)
-        spacing = _config_scalar("Heightfield", "spacing", self.spacing, positive=True)
+        spacing = finite_number(self.spacing, "spacing", owner="Heightfield", positive=True)
         try:
             H = np.array(self.heights, dtype=float)
         except (TypeError, ValueError):

@@ -430,3 +430,56 @@ def test_pool_worker_exits_when_its_parent_is_killed(tmp_path, mode):
     finally:
         kill_all([k for k in kids if alive(k)])
         _cleanup(proc)
+
+
+def test_a_changed_default_does_not_resume_into_old_runs(tiny_suite, inline_db, tmp_path,
+                                                         monkeypatch):
+    """The store keys a run by its resolved configuration: with another default of the
+    controller (here the obstacle weight), the same suite file is new runs, and the old
+    ones are reported as not produced, not silently reused."""
+    import dataclasses
+
+    from apfnav.control.config import ControllerConfig
+    from apfnav.sim import controllers
+
+    db = tmp_path / "r.sqlite"
+    db.write_bytes(inline_db.read_bytes())
+
+    @dataclasses.dataclass(frozen=True)
+    class Changed(ControllerConfig):
+        w_d: float = 2 * ControllerConfig.w_d  # the destination weight's default, doubled
+
+    monkeypatch.setattr(controllers, "ControllerConfig", Changed)
+    again = parse_suite(TINY, "tiny.toml")  # the same file
+    potential_like = sum(1 for r in again.runs() if r.controller in ("potential", "plain"))
+    summary = run_batch(again, db, workers=0, progress=False)
+    assert summary.skipped == 7 - potential_like  # sequential's configuration is the same
+    assert summary.completed == potential_like and summary.stale == potential_like
+    with ResultStore(db, create=False) as store:
+        rows = store.rows()
+    assert len(rows) == 7 + potential_like
+    new = [r for r in rows if r["config_hash"] in {s.config_hash for s in again.runs()}]
+    assert {'"w_d":' + repr(float(2 * ControllerConfig.w_d)) in r["config_json"]
+            for r in new if r["controller"] != "sequential"} == {True}
+
+
+def test_a_results_file_of_the_older_schema_is_refused(tiny_suite, tmp_path, capsys):
+    from apfnav.cli.main import main
+    from apfnav.experiments.batch.store import StoreError
+
+    db = tmp_path / "old.sqlite"
+    con = sqlite3.connect(db)
+    con.executescript(
+        "CREATE TABLE runs (id INTEGER PRIMARY KEY, suite TEXT, version TEXT);"
+        "CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT);"
+        "INSERT INTO meta VALUES ('schema_version', '1');"
+        "INSERT INTO runs (suite, version) VALUES ('tiny', '0.1.0');")
+    con.close()
+    with pytest.raises(StoreError, match="older apfnav"):
+        run_batch(tiny_suite, db, workers=0, progress=False)
+    suite = tmp_path / "tiny.toml"
+    suite.write_text(TINY)
+    assert main(["batch", str(suite), "--db", str(db), "--workers", "0", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.startswith("error: ")
+    assert str(db) in err and "written by an older apfnav (0.1.0)" in err

@@ -33,6 +33,9 @@ def spec(seed: int = 0, controller: str = "plain", scenario: str = "s1", suite: 
         overrides_table={"w_o": 0.02} if controller == "plain" else {},
         seed=seed,
         straight_m=10.0,
+        config_json='{"w_o":0.02}',
+        backend="numpy",
+        apfnav_version="0.0.test",
         key=(suite, f"h-{scenario}", controller, f"c-{controller}", seed),
     )
 
@@ -52,7 +55,9 @@ def test_schema_columns_and_unique_key(tmp_path):
             "config_hash",
             "seed",
             "outcome",
-            "version",
+            "config_json",
+            "backend",
+            "apfnav_version",
             "wall_s",
             "straight_m",
         ):
@@ -66,18 +71,19 @@ def test_schema_columns_and_unique_key(tmp_path):
         row = store.rows()[0]
         assert row["success"] == 1 and row["collided"] == 0 and row["escapes"] is None
         assert row["overrides"] == '{"w_o": 0.02}'
-        import apfnav
-
-        assert row["version"] == apfnav.__version__
+        assert row["config_json"] == '{"w_o":0.02}' and row["backend"] == "numpy"
+        assert row["apfnav_version"] == "0.0.test"  # the version the run is keyed by
         assert store.integrity_check() == "ok"
     con = sqlite3.connect(path)
     assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     with pytest.raises(sqlite3.IntegrityError):
         con.execute(
             "INSERT INTO runs (suite, scenario, scenario_hash, controller, label, config_hash, "
-            "overrides, seed, outcome, straight_m, dimension, version, wall_s, created_at) "
+            "overrides, seed, outcome, straight_m, dimension, config_json, backend, "
+            "apfnav_version, wall_s, created_at) "
             "SELECT suite, scenario, scenario_hash, controller, label, config_hash, overrides, "
-            "seed, outcome, straight_m, dimension, version, wall_s, created_at FROM runs LIMIT 1"
+            "seed, outcome, straight_m, dimension, config_json, backend, apfnav_version, "
+            "wall_s, created_at FROM runs LIMIT 1"
         )
     con.close()
 
@@ -88,6 +94,7 @@ def test_errors_table_and_retry(tmp_path):
         store.add_error(spec(2), "ValueError: boom again", "Traceback ...")
         errs = store.errors()
         assert len(errs) == 1 and errs[0]["message"] == "ValueError: boom again"
+        assert errs[0]["backend"] == "numpy" and errs[0]["apfnav_version"] == "0.0.test"
         assert store.count() == 0
         assert store.suites() == ["t"]
         store.add_run(spec(2), "arrived", METRICS, 0.1)  # the retry succeeded
@@ -119,3 +126,60 @@ def test_bad_files(tmp_path):
         ResultStore(other)
     with pytest.raises(StoreError, match="directory"):
         ResultStore(tmp_path)
+
+
+# The ``runs`` table of a results file written by apfnav 0.1.0 (schema 1: runs keyed by
+# the suite's overrides only).
+_SCHEMA_1 = """
+CREATE TABLE runs (
+    id INTEGER PRIMARY KEY, suite TEXT NOT NULL, scenario TEXT NOT NULL,
+    scenario_hash TEXT NOT NULL, controller TEXT NOT NULL, label TEXT NOT NULL,
+    config_hash TEXT NOT NULL, overrides TEXT NOT NULL, seed INTEGER NOT NULL,
+    "success" INTEGER, outcome TEXT NOT NULL, straight_m REAL NOT NULL,
+    dimension INTEGER NOT NULL, version TEXT NOT NULL, wall_s REAL NOT NULL,
+    created_at TEXT NOT NULL,
+    UNIQUE (suite, scenario_hash, controller, config_hash, seed)
+);
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT);
+INSERT INTO meta VALUES ('schema_version', '1');
+INSERT INTO runs (suite, scenario, scenario_hash, controller, label, config_hash, overrides,
+    seed, success, outcome, straight_m, dimension, version, wall_s, created_at)
+    VALUES ('paper', 'deadlock-2d', 'h', 'potential', 'potential', 'c', '{}', 0, 1,
+            'arrived', 10.0, 2, '0.1.0', 0.5, '2026-01-01T00:00:00+00:00');
+"""
+
+
+def _old_file(path):
+    con = sqlite3.connect(path)
+    con.executescript(_SCHEMA_1)
+    con.close()
+    return path
+
+
+@pytest.mark.parametrize("create", [True, False])
+def test_a_file_of_the_older_schema_is_refused_with_what_to_do(tmp_path, create):
+    from apfnav.errors import ApfnavError
+
+    path = _old_file(tmp_path / "old.sqlite")
+    with pytest.raises(ApfnavError) as info:
+        ResultStore(path, create=create)
+    text = str(info.value)
+    assert isinstance(info.value, StoreError)
+    assert str(path) in text and "older apfnav (0.1.0)" in text and "schema 1" in text
+    assert "--db" in text  # how to proceed
+    con = sqlite3.connect(path)  # untouched: no column added, nothing written
+    assert con.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 1
+    assert "config_json" not in {r[1] for r in con.execute("PRAGMA table_info(runs)")}
+    con.close()
+
+
+def test_a_file_of_a_newer_schema_is_refused(tmp_path):
+    path = tmp_path / "new.sqlite"
+    with ResultStore(path):
+        pass
+    con = sqlite3.connect(path)
+    with con:
+        con.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
+    con.close()
+    with pytest.raises(StoreError, match="newer apfnav"):
+        ResultStore(path)

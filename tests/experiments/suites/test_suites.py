@@ -205,7 +205,7 @@ def test_scenario_files_are_relative_to_the_suite(tmp_path):
 def test_each_scenario_is_loaded_once_per_suite(tmp_path, monkeypatch):
     """Loading checks, planned_runs() and runs() share one load of each built-in or file
     (a file listed twice, in two spellings, included)."""
-    import apfnav.scenarios
+    import apfnav.experiments.suites.schema as suite_schema
     from apfnav.scenarios import load_scenario
 
     (tmp_path / "worlds").mkdir()
@@ -221,7 +221,7 @@ def test_each_scenario_is_loaded_once_per_suite(tmp_path, monkeypatch):
         calls.append(str(name_or_path))
         return load_scenario(name_or_path)
 
-    monkeypatch.setattr(apfnav.scenarios, "load_scenario", counting)
+    monkeypatch.setattr(suite_schema, "load_scenario", counting)
     suite = load_suite(tmp_path / "s.toml")
     assert suite.planned_runs() == 4 and len(suite.runs()) == 3  # the file twice, run once
     assert sorted(calls) == sorted(["vertical-3d", str(tmp_path / "worlds" / "mine.toml")])
@@ -477,3 +477,143 @@ def test_fls_experiment_suites_keep_their_meaning(name):
                             by_label["reachable"].overrides).config
         assert (r.descent, r.body_radius, r.reach_horizon) == ("reachable", 0.5, 30.0)
         assert not r.reach_carry_turn and not r.reach_truncate
+
+
+# --------------------------------------------------------------------------------------
+# a user's controller: entry = "package.module:factory"
+# --------------------------------------------------------------------------------------
+
+USER_MODULE = '''
+import numpy as np
+from types import SimpleNamespace
+
+class Straight:
+    def __init__(self, goal, gain):
+        self.goal, self.gain = np.asarray(goal, float), gain
+    def reset(self):
+        pass
+    def step(self, position, detections, t, state=None):
+        d = self.goal - position
+        return SimpleNamespace(direction=d / np.linalg.norm(d))
+
+def straight(scenario, gain=1.0):
+    return Straight(scenario.goal_position, gain)
+
+def flat(scenario):
+    return Straight(scenario.goal_position, 0.0)
+flat.dimensions = (2,)
+
+NOT_A_FACTORY = 3
+'''
+
+
+@pytest.fixture()
+def user_module(tmp_path, monkeypatch):
+    import sys
+
+    (tmp_path / "suite_user_ctrl.py").write_text(USER_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield "suite_user_ctrl"
+    sys.modules.pop("suite_user_ctrl", None)
+
+
+def test_an_entry_runs_a_users_factory_with_its_params(tmp_path, user_module):
+    path = tmp_path / "u.toml"
+    path.write_text(HEAD + SCEN + CTRL + f'[[controllers]]\nentry = "{user_module}:straight"\n'
+                    'params = { gain = 2.0 }\n'
+                    f'[[controllers]]\nentry = "{user_module}:straight"\nlabel = "weak"\n')
+    suite = load_suite(path)
+    plain, mine, weak = suite.runs()
+    assert mine.controller == f"{user_module}:straight" and mine.label == "straight"
+    assert mine.overrides == {"gain": 2.0} and mine.overrides_table == {"gain": 2.0}
+    assert weak.label == "weak" and weak.overrides == {}
+    assert len({plain.config_hash, mine.config_hash, weak.config_hash}) == 3
+    import json
+
+    assert json.loads(mine.config_json) == {"entry": f"{user_module}:straight",
+                                            "params": {"gain": 2.0}}
+
+
+@pytest.mark.parametrize("table, field, words", [
+    ('entry = "no_such_module_q:f"\n', "controllers[1].entry",
+     "cannot import module 'no_such_module_q'"),
+    ('entry = "{mod}:missing"\n', "controllers[1].entry", "has no attribute 'missing'"),
+    ('entry = "{mod}:NOT_A_FACTORY"\n', "controllers[1].entry", "is not callable"),
+    ('entry = "{mod}:straight"\nparams = {{ gian = 1 }}\n', "controllers[1].params",
+     "unexpected keyword argument 'gian'"),
+    ('entry = "{mod}:straight"\noverrides = {{ w_o = 1 }}\n', "controllers[1].overrides",
+     "give an entry's factory its params"),
+    ('name = "potential"\nparams = {{ w_o = 1 }}\n', "controllers[1].params",
+     "takes overrides"),
+    ('name = "{mod}:straight"\n', "controllers[1].name", "write entry ="),
+    ('name = "plain"\nentry = "{mod}:straight"\n', "controllers[1]", "got both"),
+    ('label = "x"\n', "controllers[1].name", "required key is missing"),
+])
+def test_a_bad_entry_is_reported_at_load_naming_file_and_field(tmp_path, user_module, table,
+                                                                 field, words):
+    path = tmp_path / "bad.toml"
+    path.write_text(HEAD + SCEN + CTRL + "[[controllers]]\n" + table.format(mod=user_module))
+    with pytest.raises(SuiteError) as info:
+        load_suite(path)  # at load, before runs()
+    assert _fields(info.value) == [field], info.value.problems
+    assert str(path) in str(info.value) and words in str(info.value)
+
+
+def test_an_entry_for_other_dimensions_is_found_at_load(tmp_path, user_module):
+    path = tmp_path / "dims.toml"
+    path.write_text(HEAD + '[[scenarios]]\nbuiltin = "vertical-3d"\n'
+                    + f'[[controllers]]\nentry = "{user_module}:flat"\n')
+    with pytest.raises(SuiteError) as info:
+        load_suite(path)
+    assert _fields(info.value) == ["controllers[0].entry"]
+    assert "needs a 2D scenario" in str(info.value)
+
+
+# --------------------------------------------------------------------------------------
+# runs are keyed by what made them
+# --------------------------------------------------------------------------------------
+
+
+def test_runs_carry_their_resolved_configuration_backend_and_version():
+    import json
+
+    import apfnav
+    from apfnav.experiments.suites.identity import backend
+
+    runs = parse_suite(TINY, "tiny.toml").runs()
+    pot = next(r for r in runs if r.controller == "potential" and r.scenario.dimension == 3)
+    config = json.loads(pot.config_json)
+    assert config["reaction_distance"] == pytest.approx(20.8)  # the AUV's hint
+    assert config["sensor_range"] == pytest.approx(30.0)
+    assert config["merge_distance"] is not None  # derived lengths resolved
+    assert pot.backend == backend() and pot.apfnav_version == apfnav.__version__
+    seq = next(r for r in runs if r.controller == "sequential")
+    assert json.loads(seq.config_json)["turn_angle"] == pytest.approx(math.radians(40))
+
+
+def test_config_hash_covers_backend_version_and_defaults(monkeypatch):
+    import dataclasses
+
+    import apfnav
+    from apfnav.control.config import ControllerConfig
+    from apfnav.experiments.suites.identity import run_identity
+    from apfnav.sim import controllers
+
+    sc = load_scenario("deadlock-2d")
+    base = run_identity(sc, "potential", {}, backend_name="numba")
+    assert run_identity(sc, "potential", {}, backend_name="numba") == base
+    assert run_identity(sc, "potential", {}, backend_name="numpy").config_hash != \
+        base.config_hash
+    assert run_identity(sc, "plain", {}, backend_name="numba").config_hash != base.config_hash
+    monkeypatch.setattr(apfnav, "__version__", "9.9.9")
+    assert run_identity(sc, "potential", {}, backend_name="numba").config_hash != \
+        base.config_hash
+    monkeypatch.undo()
+
+    @dataclasses.dataclass(frozen=True)
+    class Changed(ControllerConfig):
+        w_o: float = 2 * ControllerConfig.w_o  # another default
+
+    monkeypatch.setattr(controllers, "ControllerConfig", Changed)
+    changed = run_identity(sc, "potential", {}, backend_name="numba")
+    assert changed.config_hash != base.config_hash and changed.config_json != base.config_json

@@ -11,19 +11,7 @@ and ``apfnav report results.sqlite [--out DIR] [--reference NAME]`` (see ``docs/
 
 from __future__ import annotations
 
-from apfnav.experiments.batch.report import Report, summarize, wilson_interval, write_report
-from apfnav.experiments.batch.runner import (
-    BatchError,
-    BatchInterrupted,
-    BatchSummary,
-    DaskExecutor,
-    InlineExecutor,
-    ProcessExecutor,
-    make_executor,
-    run_batch,
-    run_one,
-)
-from apfnav.experiments.batch.store import ResultStore, StoreError
+from typing import Any
 
 __all__ = [
     "BatchError",
@@ -42,3 +30,33 @@ __all__ = [
     "wilson_interval",
     "write_report",
 ]
+
+#: name → the module that defines it. The modules load on first use: importing one of
+#: them (``apfnav.experiments.batch.store``, say) runs this file without loading the
+#: others, so the benchmark modules built on the runner and the store can be imported
+#: by the report, which includes their section.
+_LAZY = {
+    "Report": "report",
+    "summarize": "report",
+    "wilson_interval": "report",
+    "write_report": "report",
+    "BatchError": "runner",
+    "BatchInterrupted": "runner",
+    "BatchSummary": "runner",
+    "DaskExecutor": "runner",
+    "InlineExecutor": "runner",
+    "ProcessExecutor": "runner",
+    "make_executor": "runner",
+    "run_batch": "runner",
+    "run_one": "runner",
+    "ResultStore": "store",
+    "StoreError": "store",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -13,7 +13,8 @@ For each suite and controller (its label):
   (:func:`median_of_ratios`; pairs whose reference value is 0 are left out of it). The
   median explodes when the reference spends almost nothing in most pairs (a sequential
   run on an almost straight track); the ratio of totals does not. The reference is
-  ``--reference`` if given, else ``sequential`` when the suite has it, else ``plain``.
+  ``--reference`` if given, else the suite's controller of highest ``reference`` rank in
+  the controller registry (``sequential``, then ``plain``).
 
 Files written to the output directory (each atomically: written to a temporary file in
 the same directory, then renamed): ``report.md``, ``runs.parquet``, ``runs.csv``,
@@ -27,12 +28,16 @@ import io
 import math
 import os
 import statistics
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from apfnav.errors import ApfnavError, require
+from apfnav.experiments.batch.store import ResultStore
+from apfnav.experiments.benchmarks.barn_report import barn_section
+from apfnav.experiments.stats import Z95, wilson_interval
+from apfnav.io import atomic_path, write_text
 
 __all__ = [
     "Z95",
@@ -42,37 +47,15 @@ __all__ = [
     "default_reference",
     "markdown_table",
     "median_of_ratios",
+    "provenance_table",
     "ratio_of_totals",
     "summarize",
     "wilson_interval",
     "write_report",
 ]
 
-Z95 = 1.959963984540054
-"""The standard normal quantile of 0.975 (a two-sided 95 % interval)."""
-
-
 class ReportError(ApfnavError, ValueError):
     """A report cannot be made (no runs, unknown reference controller)."""
-
-
-def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion ``successes / n``.
-
-    ``(nan, nan)`` for ``n == 0``.
-    """
-    if n <= 0:
-        return (math.nan, math.nan)
-    if not 0 <= successes <= n:
-        raise ValueError(f"successes: expected 0..{n}, got {successes}")
-    p = successes / n
-    z2 = z * z
-    denom = 1.0 + z2 / n
-    centre = (p + z2 / (2 * n)) / denom
-    half = z / denom * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
-    lo = 0.0 if successes == 0 else max(0.0, centre - half)
-    hi = 1.0 if successes == n else min(1.0, centre + half)
-    return (lo, hi)
 
 
 @dataclass(frozen=True)
@@ -131,9 +114,12 @@ def median_of_ratios(pairs: Iterable[Pair]) -> float:
 
 
 def default_reference(labels: Iterable[str]) -> str | None:
-    """``sequential`` if present, else ``plain``, else None."""
+    """The label among ``labels`` that names the registered controller of highest
+    ``reference`` rank (``sequential``, then ``plain``), else None."""
+    from apfnav.sim.controllers import reference_order
+
     labels = set(labels)
-    for name in ("sequential", "plain"):
+    for name in reference_order():
         if name in labels:
             return name
     return None
@@ -281,28 +267,13 @@ energy in most pairs (an almost straight run), the ratio of totals does not.
 # --------------------------------------------------------------------------------------
 
 
-def _atomic(path: Path, write: Callable[[Path], None]) -> None:
-    """Write ``path`` through a temporary file in the same directory, then rename."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def _write_text(path: Path, text: str) -> None:
-    _atomic(path, lambda p: p.write_text(text, encoding="utf-8"))
-
-
 def _write_csv(path: Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(columns)
     for r in rows:
         w.writerow(["" if r[c] is None else r[c] for c in columns])
-    _write_text(path, buf.getvalue())
+    write_text(path, buf.getvalue())
 
 
 def _arrow_type(pa: Any, column: str, rows: Sequence[dict[str, Any]]) -> Any:
@@ -331,7 +302,8 @@ def _write_parquet(path: Path, columns: Sequence[str], rows: Sequence[dict[str, 
             values = [None if v is None else bool(v) for v in values]
         arrays[c] = pa.array(values, type=t)
     table = pa.table(arrays)
-    _atomic(path, lambda p: pq.write_table(table, str(p)))
+    with atomic_path(path) as tmp:
+        pq.write_table(table, str(tmp))
 
 
 def _figures(out: Path, suite: str, stats: Sequence[GroupStats]) -> list[Path]:
@@ -368,7 +340,8 @@ def _figures(out: Path, suite: str, stats: Sequence[GroupStats]) -> list[Path]:
         ax.grid(axis="y", alpha=0.3)
         fig.tight_layout()
         path = out / f"{safe}-{what}.png"
-        _atomic(path, lambda p, fig=fig: fig.savefig(p, format="png", dpi=110))
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png", dpi=110)
         plt.close(fig)
         files.append(path)
     fig, ax = plt.subplots(figsize=(1.6 + 1.2 * len(stats), 4.0))
@@ -384,7 +357,8 @@ def _figures(out: Path, suite: str, stats: Sequence[GroupStats]) -> list[Path]:
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     path = out / f"{safe}-success.png"
-    _atomic(path, lambda p: fig.savefig(p, format="png", dpi=110))
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
     plt.close(fig)
     files.append(path)
     return files
@@ -401,13 +375,23 @@ class Report:
     errors: int
 
 
-def _barn_section(rows: list[dict[str, Any]]) -> str | None:
-    """The BARN table (score, DWA side by side) when the file holds BARN runs."""
-    try:
-        from apfnav.experiments.benchmarks.barn_report import barn_section
-    except ImportError:  # pragma: no cover - the benchmark package is optional
-        return None
-    return barn_section(rows)
+def provenance_table(rows: Sequence[dict[str, Any]]) -> str:
+    """What made the runs, per suite and label: the controller, the backends
+    (``numba``: compiled kernels, or ``numpy``), the apfnav versions and the number of
+    distinct resolved configurations (one per scenario table and vehicle, at most), from
+    the ``backend``, ``apfnav_version`` and ``config_json`` columns."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["suite"], r["label"]), []).append(r)
+    lines = ["| Suite | Controller | Runs | Entry | Backend | apfnav | Configurations |",
+             "|---|---|---|---|---|---|---|"]
+    for (suite, label), rs in groups.items():
+        def values(key: str, rs: list[dict[str, Any]] = rs) -> str:
+            return ", ".join(sorted({str(r.get(key) or "?") for r in rs}))
+        configs = len({r.get("config_json") for r in rs})
+        lines.append(f"| {suite} | {label} | {len(rs)} | {values('controller')} "
+                     f"| {values('backend')} | {values('apfnav_version')} | {configs} |")
+    return "\n".join(lines) + "\n"
 
 
 def write_report(
@@ -424,8 +408,6 @@ def write_report(
         StoreError: ``db`` is missing or not a results file. ReportError: no runs, or an
         unknown ``reference``.
     """
-    from apfnav.experiments.batch.store import ResultStore
-
     with ResultStore(db, create=False) as store:
         rows = store.rows()
         columns = store.columns()
@@ -446,13 +428,16 @@ def write_report(
                 f"- {e['suite']} / {e['scenario']} / {e['label']} / seed {e['seed']}: "
                 f"{e['message'].splitlines()[0] if e['message'] else ''}\n"
             )
-    barn = _barn_section(rows)
+    barn = barn_section(rows)  # the BARN table (score, DWA beside) when there are BARN runs
     if barn:
         parts.append("\n" + barn)
+    parts.append("\n## What made the runs\n\n" + provenance_table(rows)
+                 + "\nEach run's resolved configuration (every controller parameter after "
+                 "defaults and vehicle hints) is in the `config_json` column of the exports.\n")
     markdown = "".join(p if p.endswith("\n") else p + "\n" for p in parts)
     files: list[Path] = []
     path = out / "report.md"
-    _write_text(path, markdown)
+    write_text(path, markdown)
     files.append(path)
     if exports:
         _write_parquet(out / "runs.parquet", columns, rows)

@@ -35,6 +35,9 @@ from pathlib import Path
 from typing import Any
 
 from apfnav.errors import ApfnavError, require
+from apfnav.experiments.batch.store import ResultStore
+from apfnav.experiments.suites import load_suite
+from apfnav.sim import simulate as sim_loop  # the module: its simulate() is looked up per run
 
 __all__ = [
     "BatchError",
@@ -93,18 +96,22 @@ def _sigterm_interrupts() -> Iterator[None]:
 # --------------------------------------------------------------------------------------
 
 
-def run_one(task: tuple[Any, str, dict[str, Any], int]) -> dict[str, Any]:
-    """Simulate one run: ``task = (scenario, controller, overrides, seed)``.
+def run_one(task: tuple[Any, ...]) -> dict[str, Any]:
+    """Simulate one run: ``task = (scenario, controller, overrides, seed[, backend])``
+    (``backend``: ``"numba"`` or ``"numpy"``, the one the run is keyed by; this process
+    switches to it, see :func:`apfnav.control.jit.set_enabled`).
 
     Returns ``{"ok": True, "outcome", "metrics", "wall_s"}``, or ``{"ok": False, "error",
     "traceback", "wall_s"}`` if the simulation raised (never raises itself).
     """
-    scenario, controller, overrides, seed = task
+    scenario, controller, overrides, seed = task[:4]
+    backend = task[4] if len(task) > 4 else None
     t0 = time.perf_counter()
     try:
-        from apfnav.sim.simulate import simulate
+        if backend:
+            _use_backend(backend)
 
-        res = simulate(
+        res = sim_loop.simulate(
             scenario, controller, seed=seed, overrides=overrides or None, record_hits=False
         )
     except Exception as exc:  # a failing run is data, not the end of the batch
@@ -122,8 +129,18 @@ def run_one(task: tuple[Any, str, dict[str, Any], int]) -> dict[str, Any]:
     }
 
 
-def _task(spec: Any) -> tuple[Any, str, dict[str, Any], int]:
-    return (spec.scenario, spec.controller, dict(spec.overrides), int(spec.seed))
+def _use_backend(backend: str) -> None:
+    """Run the kernels of ``backend`` in this process (a worker follows its batch)."""
+    from apfnav.control import jit
+
+    want = backend == "numba"
+    if jit.enabled() != want:
+        jit.set_enabled(want)
+
+
+def _task(spec: Any) -> tuple[Any, str, dict[str, Any], int, str]:
+    return (spec.scenario, spec.controller, dict(spec.overrides), int(spec.seed),
+            str(getattr(spec, "backend", "") or ""))
 
 
 # --------------------------------------------------------------------------------------
@@ -534,9 +551,6 @@ def _run_batch(
     on_result: Callable[[Any, dict[str, Any]], None] | None,
 ) -> BatchSummary:
     """:func:`run_batch` (its SIGTERM handling aside)."""
-    from apfnav.experiments.batch.store import ResultStore
-    from apfnav.experiments.suites import load_suite
-
     t0 = time.perf_counter()
     if isinstance(suite, str | os.PathLike):
         suite = load_suite(suite)

@@ -6,12 +6,18 @@ Tables:
   (the controller's name in reports), ``config_hash``, ``overrides`` (JSON, as written in
   the suite), ``seed``, one column per metric named as in :data:`apfnav.sim.metrics.METRIC_KEYS`
   (booleans as 0/1, NULL where not applicable), ``outcome``, ``straight_m`` (the straight
-  start–goal distance, m, for path-length ratios), ``dimension``, ``version``
-  (``apfnav.__version__``), ``wall_s``, ``created_at`` (UTC, ISO 8601); UNIQUE on
-  ``(suite, scenario_hash, controller, config_hash, seed)``.
+  start–goal distance, m, for path-length ratios), ``dimension``, ``config_json`` (every
+  parameter the controller used, after defaults and vehicle hints), ``backend``
+  (``numba``: compiled kernels, or ``numpy``), ``apfnav_version``, ``wall_s``,
+  ``created_at`` (UTC, ISO 8601); UNIQUE on ``(suite, scenario_hash, controller,
+  config_hash, seed)``, where ``config_hash`` covers the resolved configuration, the
+  backend and the version (:mod:`apfnav.experiments.suites.identity`): a run made with
+  another default, backend or apfnav is another run.
 - ``errors``: runs that raised, with the message and traceback (same key, UNIQUE); a
   run is retried by the next batch, and its error row removed once it succeeds.
-- ``meta``: ``schema_version``.
+- ``meta``: ``schema_version`` (:data:`SCHEMA_VERSION`). A file of another schema version
+  is refused with a :class:`StoreError` saying what to do (schema 1, apfnav 0.1.0 before
+  this change, keyed runs by their overrides only: its runs cannot be resumed).
 
 The file is in WAL mode with ``synchronous = NORMAL``: each row is its own transaction,
 committed by the parent process as its run completes, so a batch killed at any moment
@@ -35,7 +41,9 @@ from apfnav.sim.metrics import METRIC_KEYS
 
 __all__ = ["SCHEMA_VERSION", "ResultStore", "StoreError", "RUN_COLUMNS"]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""Version of the file layout: 2 keys runs by resolved configuration, backend and version
+(1 by the suite's overrides only)."""
 
 #: SQL type of each metric column (others: REAL).
 _METRIC_SQL = {"success": "INTEGER", "collided": "INTEGER", "escapes": "INTEGER"}
@@ -57,7 +65,9 @@ RUN_COLUMNS: tuple[str, ...] = (
     "outcome",
     "straight_m",
     "dimension",
-    "version",
+    "config_json",
+    "backend",
+    "apfnav_version",
     "wall_s",
     "created_at",
 )
@@ -86,7 +96,9 @@ CREATE TABLE IF NOT EXISTS runs (
     outcome TEXT NOT NULL,
     straight_m REAL NOT NULL,
     dimension INTEGER NOT NULL,
-    version TEXT NOT NULL,
+    config_json TEXT NOT NULL,
+    backend TEXT NOT NULL,
+    apfnav_version TEXT NOT NULL,
     wall_s REAL NOT NULL,
     created_at TEXT NOT NULL,
     UNIQUE (suite, scenario_hash, controller, config_hash, seed)
@@ -105,7 +117,9 @@ CREATE TABLE IF NOT EXISTS errors (
     seed INTEGER NOT NULL,
     message TEXT NOT NULL,
     traceback TEXT NOT NULL,
-    version TEXT NOT NULL,
+    config_json TEXT NOT NULL,
+    backend TEXT NOT NULL,
+    apfnav_version TEXT NOT NULL,
     created_at TEXT NOT NULL,
     UNIQUE (suite, scenario_hash, controller, config_hash, seed)
 )
@@ -120,6 +134,16 @@ def _version() -> str:
     import apfnav
 
     return str(apfnav.__version__)
+
+
+def _identity(spec: Any) -> dict[str, str]:
+    """The ``config_json``, ``backend`` and ``apfnav_version`` columns of ``spec``'s row
+    (the version defaults to this apfnav's)."""
+    return {
+        "config_json": str(getattr(spec, "config_json", "") or "{}"),
+        "backend": str(getattr(spec, "backend", "") or ""),
+        "apfnav_version": str(getattr(spec, "apfnav_version", "") or _version()),
+    }
 
 
 class ResultStore:
@@ -141,6 +165,9 @@ class ResultStore:
             self._conn = sqlite3.connect(str(self.path), timeout=30.0)
             self._conn.execute("PRAGMA busy_timeout = 30000")
             self._setup(create)
+        except StoreError:
+            self._close_quietly()
+            raise
         except sqlite3.DatabaseError as exc:
             self._close_quietly()
             raise StoreError(f"{self.path}: not an apfnav results file ({exc})") from None
@@ -154,6 +181,8 @@ class ResultStore:
             raise StoreError(f"{self.path}: not an apfnav results file (no 'runs' table)")
         if not tables and not create:
             raise StoreError(f"{self.path}: not an apfnav results file (empty)")
+        if tables:
+            self._check_schema(tables)
         mode = c.execute("PRAGMA journal_mode = WAL").fetchone()[0]
         if str(mode).lower() != "wal":  # pragma: no cover - e.g. a read-only directory
             raise StoreError(f"{self.path}: cannot switch the database to WAL mode ({mode})")
@@ -171,6 +200,40 @@ class ResultStore:
                 if key not in have:
                     c.execute(f'ALTER TABLE runs ADD COLUMN "{key}" {_metric_sql(key)}')
 
+    def _check_schema(self, tables: set[str]) -> None:
+        """Refuse a file of another schema version, saying what to do."""
+        found = None
+        if "meta" in tables:
+            row = self._conn.execute(
+                "SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+            found = row[0] if row is not None else None
+        try:
+            version = int(found) if found is not None else 1
+        except (TypeError, ValueError):
+            raise StoreError(f"{self.path}: not an apfnav results file (schema version "
+                             f"{found!r})") from None
+        if version == SCHEMA_VERSION:
+            return
+        if version < SCHEMA_VERSION:
+            written = self._conn.execute(
+                "SELECT group_concat(DISTINCT version) FROM runs").fetchone()[0] \
+                if version == 1 and "version" in self._columns("runs") else None
+            by = f" ({written})" if written else ""
+            raise StoreError(
+                f"{self.path}: written by an older apfnav{by} (results schema {version}; "
+                f"this apfnav {_version()} writes schema {SCHEMA_VERSION}, which keys each "
+                "run by its resolved configuration, backend and version, so the runs in it "
+                "cannot be resumed or mixed with new ones): run the suite into a new "
+                "results file (--db NEW.sqlite) or move this one away; its rows stay "
+                "readable with sqlite3 or the apfnav that wrote it")
+        raise StoreError(
+            f"{self.path}: written by a newer apfnav (results schema {version}; this apfnav "
+            f"{_version()} reads schema {SCHEMA_VERSION}): upgrade apfnav or use another "
+            "results file")
+
+    def _columns(self, table: str) -> set[str]:
+        return {r[1] for r in self._conn.execute(f"PRAGMA table_info({table})")}
+
     # ---- writing -----------------------------------------------------------------------
 
     def add_run(self, spec: Any, outcome: str, metrics: dict[str, Any], wall_s: float) -> bool:
@@ -187,7 +250,7 @@ class ResultStore:
             "outcome": str(outcome),
             "straight_m": float(spec.straight_m),
             "dimension": int(spec.scenario.dimension),
-            "version": _version(),
+            **_identity(spec),
             "wall_s": float(wall_s),
             "created_at": _now(),
         }
@@ -213,11 +276,12 @@ class ResultStore:
 
     def add_error(self, spec: Any, message: str, traceback: str = "") -> None:
         """Record a run that raised (replaces an earlier error of the same run)."""
+        ident = _identity(spec)
         with self._conn:
             self._conn.execute(
                 "INSERT OR REPLACE INTO errors (suite, scenario, scenario_hash, controller, "
-                "label, config_hash, seed, message, traceback, version, created_at) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "label, config_hash, seed, message, traceback, config_json, backend, "
+                "apfnav_version, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
                     spec.suite,
                     spec.scenario_name,
@@ -228,7 +292,9 @@ class ResultStore:
                     int(spec.seed),
                     str(message),
                     str(traceback),
-                    _version(),
+                    ident["config_json"],
+                    ident["backend"],
+                    ident["apfnav_version"],
                     _now(),
                 ),
             )

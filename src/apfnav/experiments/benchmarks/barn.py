@@ -38,7 +38,9 @@ from typing import Any
 
 import numpy as np
 
+from apfnav.control.presets import preset, preset_difference
 from apfnav.errors import ConfigError
+from apfnav.scenarios import Scenario
 
 __all__ = [
     "BARN_CONTROLLER",
@@ -52,8 +54,10 @@ __all__ = [
     "TIME_LIMIT",
     "TOP_SPEED",
     "BarnWorld",
+    "barn_rows",
     "barn_scenario",
     "barn_suite",
+    "controller_preset",
     "load_world",
     "parse_worlds",
     "reference_results",
@@ -75,43 +79,13 @@ GOAL_TOLERANCE = 1.0
 DEFAULT_NOISE_STD = 0.01
 """Range noise of the LiDAR, m (one standard deviation)."""
 
-#: The ground-robot parameter set, the same for every BARN world (the counterpart of the
-#: AUV parameter set in the 3D scenarios). The controller's derived lengths scale with the
-#: sensor range; a 30 m LiDAR in a 5 m wide arena would make them absurd (detections
-#: 1.5 m apart merged into one), so the lengths are given in metres at the scale of the
-#: robot and of the benchmark's passages (0.75 m at the narrowest).
-BARN_CONTROLLER: dict[str, Any] = {
-    "reaction_distance": 0.5,   # m: the robot stops from 2 m/s in 1 m, turns in place
-    "w_o": 0.2,                 # the best of 0.05, 0.1, 0.2, 0.5, 1 on 30 worlds
-    "capacity": 256,            # stored coordinates: enough for the cylinders within reach
-    "merge_distance": 0.1,      # m: below the 0.15 m lattice, so cylinders stay apart
-    "forget_distance": 2.0,     # m: passed obstacles are forgotten 2 m behind
-    "influence_distance": 2.0,  # m: coordinates beyond 2 m have no effect
-    "path_halfwidth": 1.0,      # m
-    "approach_distance": 1.0,   # m
-    "near_goal_distance": 1.0,  # m
-    "min_progress": 0.3,        # m
-    "escape_distance": 1.0,     # m
-    "pin_radius": 1.0,          # m
-    "deadlock_window": 4.0,     # s: 8 m of travel at top speed
-    "escape_duration": 10.0,    # s
-}
+#: The ground-robot parameter set, the same for every BARN world: preset ``"barn"`` of
+#: :mod:`apfnav.presets` (a new dict).
+BARN_CONTROLLER: dict[str, Any] = preset("barn")
 
-#: The clutter extensions of the controller (see :class:`apfnav.ControllerConfig`), one
-#: parameter set for every BARN world, on top of :data:`BARN_CONTROLLER`.
-CLUTTER_OVERRIDES: dict[str, Any] = {
-    "repulsion_law": "clearance",   # push diverges where the hull touches, 0 beyond reach
-    "body_radius": ROBOT_RADIUS,    # m: the robot's disc
-    "influence_distance": 1.0,      # m: centre distance where a coordinate stops pushing
-    "w_o": 0.02,                    # obstacle weight (units of reaction_distance^2)
-    "descent": "lookahead",         # step to the lowest potential among free directions
-    "lookahead_inertia": 0.1,       # m of progress a reversal must be worth
-    "memory_relevance": "distance",  # a full memory drops the farthest entries
-    "speed_clearance": 1.5,         # m of free way ahead for full speed
-    "slow_clearance": 1.0,          # m of hull clearance ahead for full speed
-    "speed_margin": 0.05,           # m added to the hull for the free-way corridor
-    "min_speed": 0.02,              # fraction of top speed while the way is open
-}
+#: The clutter extensions of the controller, on top of :data:`BARN_CONTROLLER`: what preset
+#: ``"barn-clutter"`` of :mod:`apfnav.presets` adds to ``"barn"``.
+CLUTTER_OVERRIDES: dict[str, Any] = preset_difference("barn-clutter", "barn")
 
 #: Controller labels of ``apfnav barn``: label -> (controller name, config overrides).
 CONTROLLER_PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -190,6 +164,17 @@ def world_index(name: str) -> int | None:
     return int(m.group(1)) if m and int(m.group(1)) < N_WORLDS else None
 
 
+def barn_rows(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The stored runs whose scenario is a BARN world (``barn-NNN``), each with its
+    ``world`` index added (new dicts)."""
+    out = []
+    for r in rows:
+        i = world_index(r.get("scenario", ""))
+        if i is not None:
+            out.append({**r, "world": i})
+    return out
+
+
 @functools.cache
 def load_world(i: int) -> BarnWorld:
     """World ``i`` (0 .. 299) of the shipped data (arrays read-only)."""
@@ -247,8 +232,6 @@ def barn_scenario(
 
 @functools.lru_cache(maxsize=8)
 def _scenario(i, rays, fov_deg, sensor_range, noise_std, dt, controller_rate, table):
-    from apfnav.scenarios import Scenario
-
     w = load_world(i)
     data = {
         "name": scenario_name(i),
@@ -309,28 +292,61 @@ class BarnSuite:
     description: str = "the 300 BARN worlds (kinematic protocol)"
 
     def runs(self) -> list[Any]:
-        """One :class:`apfnav.experiments.suites.RunSpec` per (world, label, seed)."""
-        from apfnav.experiments.suites import RunSpec, config_hash
+        """One :class:`apfnav.experiments.suites.RunSpec` per (world, label, seed), keyed
+        by its resolved configuration, backend and version
+        (:mod:`apfnav.experiments.suites.identity`)."""
+        from apfnav.experiments.suites import RunSpec
+        from apfnav.experiments.suites.identity import backend, run_identity
 
+        be = backend()
         out = []
         for i in self.worlds:
             sc = barn_scenario(i)
             h = sc.scenario_hash()
             straight = float(np.linalg.norm(sc.goal_position - sc.start_position))
             for label in self.labels:
-                controller, overrides = CONTROLLER_PRESETS[label]
-                ch = config_hash(controller, overrides)
+                controller, overrides = controller_preset(label)
+                ident = run_identity(sc, controller, overrides, backend_name=be)
                 for seed in self.seeds:
                     out.append(RunSpec(self.name, sc, h, controller, label, dict(overrides),
-                                       dict(overrides), ch, int(seed), straight))
+                                       dict(overrides), ident.config_hash, int(seed),
+                                       straight, ident.config_json, ident.backend,
+                                       ident.apfnav_version))
         return out
+
+
+def controller_preset(label: str) -> tuple[str, dict[str, Any]]:
+    """(controller, overrides) of a label of ``apfnav barn``: one of
+    :data:`CONTROLLER_PRESETS`, or any registered 2D controller or
+    ``"package.module:factory"`` with no overrides.
+
+    Raises:
+        ConfigError: none of these, or a controller that cannot run in 2D.
+    """
+    if label in CONTROLLER_PRESETS:
+        controller, overrides = CONTROLLER_PRESETS[label]
+        return controller, dict(overrides)
+    from apfnav.sim.controllers import names, resolve
+
+    if ":" not in label and label not in names():
+        known = list(dict.fromkeys([*CONTROLLER_PRESETS, *names()]))
+        raise ConfigError(f"--controllers: unknown controller {label!r}; expected one of "
+                          f"{', '.join(known)} or 'package.module:factory'")
+    try:
+        entry = resolve(label)
+    except ConfigError as exc:
+        raise ConfigError(f"--controllers: {str(exc).removeprefix('controller: ')}") from None
+    if not entry.supports(2):
+        raise ConfigError(f"--controllers: {label!r} cannot run the 2D BARN worlds")
+    return entry.name, {}
 
 
 def barn_suite(worlds: Iterable[int] | str = "0-299",
                controllers: Iterable[str] | str = ("potential", "potential-clutter", "plain"),
                seeds: Iterable[int] = (0,)) -> BarnSuite:
     """A :class:`BarnSuite`; ``worlds`` as indices or text for :func:`parse_worlds`,
-    ``controllers`` labels of :data:`CONTROLLER_PRESETS` (a list or ``"a,b"``).
+    ``controllers`` labels of :data:`CONTROLLER_PRESETS`, registered controllers or
+    ``"package.module:factory"`` (a list or ``"a,b"``, see :func:`controller_preset`).
 
     Raises:
         ConfigError: an unknown label, a bad world or a bad seed.
@@ -344,9 +360,7 @@ def barn_suite(worlds: Iterable[int] | str = "0-299",
     if not labels:
         raise ConfigError("--controllers: expected at least one controller")
     for c in labels:
-        if c not in CONTROLLER_PRESETS:
-            raise ConfigError(f"--controllers: unknown controller {c!r}; expected one of "
-                              f"{', '.join(CONTROLLER_PRESETS)}")
+        controller_preset(c)  # raises for an unknown one
     seed_list = []
     for sd in seeds:
         if isinstance(sd, bool) or not isinstance(sd, int | np.integer) or sd < 0:

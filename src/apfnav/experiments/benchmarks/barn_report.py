@@ -31,13 +31,17 @@ from typing import Any
 import numpy as np
 
 from apfnav.errors import ApfnavError
+from apfnav.experiments.batch.store import ResultStore
 from apfnav.experiments.benchmarks.barn import (
     N_WORLDS,
+    barn_rows,
     load_world,
     reference_results,
     score,
-    world_index,
 )
+from apfnav.experiments.benchmarks.gallery import gallery_markdown, write_gallery
+from apfnav.experiments.stats import wilson_interval
+from apfnav.io import write_text
 
 __all__ = [
     "PROTOCOL",
@@ -99,23 +103,6 @@ class BarnStats:
     failed_worlds: tuple[int, ...] = field(default=(), repr=False)
 
 
-def _wilson(k: int, n: int) -> tuple[float, float]:
-    from apfnav.experiments.batch.report import wilson_interval
-
-    return wilson_interval(k, n)
-
-
-def barn_rows(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The stored runs whose scenario is a BARN world (``barn-NNN``), each with its
-    ``world`` index added (new dicts)."""
-    out = []
-    for r in rows:
-        i = world_index(r.get("scenario", ""))
-        if i is not None:
-            out.append({**r, "world": i})
-    return out
-
-
 def summarize_barn(rows: Sequence[dict[str, Any]],
                    worlds: Iterable[int] | None = None) -> list[BarnStats]:
     """Per controller label (in order of first appearance), over ``worlds`` (default:
@@ -129,7 +116,7 @@ def summarize_barn(rows: Sequence[dict[str, Any]],
     for label, rs in groups.items():
         n = len(rs)
         ok = [r for r in rs if r["success"]]
-        lo, hi = _wilson(len(ok), n)
+        lo, hi = wilson_interval(len(ok), n)
         scores2, scores4 = [], []
         for r in rs:
             t_opt = load_world(r["world"]).t_opt
@@ -162,7 +149,7 @@ def reference_stats(worlds: Iterable[int] | None = None, *,
     if n == 0:
         return None
     k = int(ref.success.sum())
-    lo, hi = _wilson(k, n)
+    lo, hi = wilson_interval(k, n)
     ok_times = ref.time_s[ref.success]
     return BarnStats(
         label="DWA (challenge, published)" if test_set else "DWA (published)",
@@ -287,9 +274,6 @@ def write_barn_report(
         StoreError: ``db`` is missing or not a results file. BarnReportError: no BARN
         runs in it, or ``labels`` names a label none of them has.
     """
-    from apfnav.experiments.batch.report import _write_text
-    from apfnav.experiments.batch.store import ResultStore
-
     with ResultStore(db, create=False) as store:
         rows = store.rows()
     brows = barn_rows(rows)
@@ -301,13 +285,11 @@ def write_barn_report(
     files = []
     items: list[Any] = []
     if gallery:
-        from apfnav.experiments.benchmarks.gallery import gallery_markdown, write_gallery
-
         items = write_gallery(rows, out / "gallery", labels=labels, limit=limit,
                               workers=workers)
         md += "\n" + gallery_markdown(items, "gallery")
         files += [it.png for it in items]
     path = out / "barn.md"
-    _write_text(path, f"# apfnav on BARN: {Path(db).name}\n\n{md}")
+    write_text(path, f"# apfnav on BARN: {Path(db).name}\n\n{md}")
     files.insert(0, path)
     return BarnReport(summarize_barn(rows), md, files, items)

@@ -27,7 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from apfnav.experiments.benchmarks.barn import barn_scenario, scenario_name
+from apfnav.experiments.batch.runner import make_executor
+from apfnav.experiments.benchmarks.barn import barn_rows, barn_scenario, scenario_name
+from apfnav.experiments.suites.schema import override_kwargs
+from apfnav.io import save_figure
+from apfnav.sim.simulate import simulate
 
 __all__ = ["FAILURE_MODES", "GalleryItem", "classify", "gallery_markdown", "write_gallery"]
 
@@ -103,8 +107,6 @@ def classify(result: Any) -> tuple[str, str]:
 
 def _failed_runs(rows: Sequence[dict[str, Any]], labels: Sequence[str] | None,
                  limit: int | None) -> list[dict[str, Any]]:
-    from apfnav.experiments.benchmarks.barn_report import barn_rows
-
     out = []
     per_label: dict[str, int] = {}
     for r in sorted(barn_rows(rows), key=lambda r: (r["label"], r["world"], r["seed"])):
@@ -131,9 +133,6 @@ def _render(task: tuple[dict[str, Any], str]) -> dict[str, Any]:
     import matplotlib.pyplot as plt
     from matplotlib import patches
 
-    from apfnav.experiments.suites.schema import override_kwargs
-    from apfnav.sim.simulate import simulate
-
     world = int(row["world"])
     scenario = barn_scenario(world)
     overrides = override_kwargs(row["controller"], json.loads(row["overrides"] or "{}"))
@@ -151,8 +150,6 @@ def _render(task: tuple[dict[str, Any], str]) -> dict[str, Any]:
                                 fill=False, edgecolor="red", linewidth=1.2, zorder=8))
     ax.text(0.02, 0.01, detail, transform=ax.transAxes, fontsize=6, va="bottom",
             wrap=True, zorder=9)
-    from apfnav.io import save_figure
-
     save_figure(fig, png, dpi=110)
     plt.close(fig)
     return {"mode": mode, "detail": detail, "png": str(png), "reproduced": bool(same)}
@@ -178,8 +175,6 @@ def write_gallery(
     Runs of a scenario that is not the default BARN protocol (another hash) are drawn
     from the default protocol and flagged ``reproduced = False``.
     """
-    from apfnav.experiments.batch.runner import make_executor
-
     todo = _failed_runs(rows, labels, limit)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -2,24 +2,27 @@
 
 A suite is TOML: a ``name``, the ``seeds`` every scenario is run with, a list of
 ``[[scenarios]]`` (built-in names, scenario files, or generator blocks) and a list of
-``[[controllers]]`` (a controller name and a table of config overrides). It is validated
+``[[controllers]]`` (a registered controller ``name`` and a table of config
+``overrides``, or a user's ``entry = "package.module:factory"`` and a table of its
+``params``, called as ``factory(scenario, **params)``). It is validated
 with pydantic on load (unknown keys rejected); every problem is reported as one line
 ``file: field: what was expected`` in a :class:`~apfnav.errors.SuiteError` whose
 ``problems`` attribute lists the ``(field, message)`` pairs. All the problems of a file
 come in one error, not one stage at a time: the suite's own keys are checked even when
 an entry is malformed, and loading also checks what pydantic cannot see (built-in
-scenario names, scenario files, a ``sequential`` controller with no 3D scenario).
+scenario names, scenario files, a user's ``entry`` that does not import or does not take
+its ``params``, a controller with no scenario of a dimension it supports).
 
 :meth:`Suite.runs` expands a suite to its deterministic list of :class:`RunSpec`
 (scenario, controller, overrides, seed): scenarios in file order (a generator block's
 scenarios in index order), then controllers in file order, then seeds. A controller that
-cannot run a scenario (``sequential`` on a 2D scenario) is skipped for it.
+cannot run a scenario (``sequential`` on a 2D scenario) is skipped for it. Each run is
+keyed by its resolved configuration, the backend and apfnav's version
+(:mod:`apfnav.experiments.suites.identity`).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
 import functools
 import hashlib
 import json
@@ -29,26 +32,31 @@ import re
 import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from apfnav.errors import ConfigError, MissingExtraError, ScenarioError, SuiteError
-
-try:
-    from pydantic import (
-        BaseModel,
-        ConfigDict,
-        Field,
-        ValidationError,
-        field_validator,
-        model_validator,
-    )
-    from pydantic_core import PydanticCustomError
-except ImportError as _exc:  # pragma: no cover - depends on the environment
-    raise MissingExtraError(
-        "suite files need pydantic; install it with: pip install 'apfnav[sim]'"
-    ) from _exc
+from apfnav.errors import ConfigError, ScenarioError, SuiteError
+from apfnav.scenarios import builtin_scenarios, load_scenario
+from apfnav.scenarios.common import (
+    PROBLEMS,
+    BaseModel,
+    ConfigDict,
+    Field,
+    Problem,
+    ValidationError,
+    builtin_dir,
+    builtin_index,
+    field_validator,
+    got,
+    join_path,
+    model_validator,
+    problems_error,
+    raise_problems,
+    table_kwargs,
+    unknown_key_text,
+)
+from apfnav.scenarios.common import override_problems as table_problems
+from apfnav.scenarios.generators import GENERATORS
 
 __all__ = [
     "GENERATOR_SEED_STRIDE",
@@ -67,11 +75,8 @@ GENERATOR_SEED_STRIDE = 1_000_000
 """Scenario ``i`` of a generator block with ``seed = s`` is generated with seed
 ``s * GENERATOR_SEED_STRIDE + i`` (so blocks with different seeds never overlap)."""
 
-_PROBLEMS = "apfnav_suite_problems"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
 _SOURCE_KEYS = ("builtin", "file", "generator")
-
-Problem = tuple[str, str]
 
 
 # --------------------------------------------------------------------------------------
@@ -80,58 +85,30 @@ Problem = tuple[str, str]
 
 
 def _controllers() -> dict[str, str]:
-    from apfnav.sim.simulate import CONTROLLERS
+    from apfnav.sim.controllers import entries
 
-    return dict(CONTROLLERS)
-
-
-def _config_class(controller: str) -> type:
-    if controller == "sequential":
-        from apfnav.baselines.sequential import SequentialConfig
-
-        return SequentialConfig
-    from apfnav.control.config import ControllerConfig
-
-    return ControllerConfig
+    return {e.name: e.description for e in entries()}
 
 
-def _file_keys(cls: type) -> list[str]:
-    keys = getattr(cls, "file_keys", None)
-    if callable(keys):
-        return list(keys())
-    return [f.name for f in dataclasses.fields(cls) if f.init]
+def _entry(controller: str) -> Any:
+    """The registry entry of ``controller`` (a name or ``"package.module:factory"``)."""
+    from apfnav.sim.controllers import resolve
+
+    return resolve(controller)
 
 
-def _from_table(cls: type, table: dict[str, Any]) -> Any:
-    build = getattr(cls, "from_table", None)
-    if callable(build):
-        return build(dict(table))
-    return cls().with_overrides(**table)
+def _config_class(controller: str) -> type | None:
+    return _entry(controller).config_class
 
 
 def override_problems(controller: str, overrides: dict[str, Any]) -> list[Problem]:
     """``(key, message)`` for each unknown key or bad value of a controller's overrides
     (keys as in scenario files: angles of ``sequential`` as ``<name>_deg``)."""
     cls = _config_class(controller)
-    valid = _file_keys(cls)
-    out: list[Problem] = []
-    for key in overrides:
-        if key not in valid:
-            out.append((key, _unknown(key, valid, f"{cls.__name__} parameter")))
-    if out:
-        return out
-    for key, value in overrides.items():
-        try:
-            _from_table(cls, {key: value})
-        except (ConfigError, TypeError, ValueError) as exc:
-            text = str(exc)
-            out.append((key, text[len(key) + 2 :] if text.startswith(f"{key}: ") else text))
-    if not out:
-        try:
-            _from_table(cls, overrides)
-        except (ConfigError, TypeError, ValueError) as exc:
-            out.append(("", str(exc)))
-    return out
+    if cls is None:  # a user's factory: its signature must take the parameters
+        return [("", msg.split(": ", 1)[-1]) for msg in _entry(controller).param_problems(
+            overrides)]
+    return table_problems(cls, overrides)
 
 
 def override_kwargs(controller: str, overrides: dict[str, Any]) -> dict[str, Any]:
@@ -140,11 +117,9 @@ def override_kwargs(controller: str, overrides: dict[str, Any]) -> dict[str, Any
     if not overrides:
         return {}
     cls = _config_class(controller)
-    if not callable(getattr(cls, "from_table", None)):
+    if cls is None:
         return dict(overrides)
-    config = _from_table(cls, overrides)
-    names = [f.name for f in dataclasses.fields(cls) if f.init]
-    return {n: getattr(config, n) for n in names if n in overrides or f"{n}_deg" in overrides}
+    return table_kwargs(cls, overrides)
 
 
 def _canonical(value: Any) -> Any:
@@ -162,7 +137,10 @@ def _canonical(value: Any) -> Any:
 def config_hash(controller: str, overrides: dict[str, Any] | None = None) -> str:
     """sha256 (hex) of the canonical JSON of the controller name and its overrides (as
     written in the suite file; keys sorted, numbers as floats): ``w_o = 1`` and
-    ``w_o = 1.0`` hash alike."""
+    ``w_o = 1.0`` hash alike. It tells a suite's entries apart (a duplicate is an error);
+    the results store keys a run by :attr:`RunSpec.config_hash` instead, which also
+    covers the resolved configuration, the backend and the version
+    (:mod:`apfnav.experiments.suites.identity`)."""
     payload = json.dumps(
         {"controller": controller, "overrides": _canonical(overrides or {})},
         sort_keys=True,
@@ -177,29 +155,21 @@ def config_hash(controller: str, overrides: dict[str, Any] | None = None) -> str
 # --------------------------------------------------------------------------------------
 
 
-def _raise(problems: Sequence[Problem]) -> None:
-    if problems:
-        summary = "; ".join(f"{p}: {m}" if p else m for p, m in problems)
-        raise PydanticCustomError(
-            _PROBLEMS, "{summary}", {"summary": summary, "problems": list(problems)}
-        )
-
-
 def _seeds_problems(value: Any, path: str) -> list[Problem]:
     if isinstance(value, bool):
-        return [(path, f"expected an integer count or an array of integers, {_got(value)}")]
+        return [(path, f"expected an integer count or an array of integers, {got(value)}")]
     if isinstance(value, int):
         if value < 1:
             return [(path, f"a count of seeds must be >= 1, got {value}")]
         return []
     if not isinstance(value, list | tuple):
-        return [(path, f"expected an integer count or an array of integers, {_got(value)}")]
+        return [(path, f"expected an integer count or an array of integers, {got(value)}")]
     if not value:
         return [(path, "needs at least one seed")]
     out: list[Problem] = []
     for i, s in enumerate(value):
         if isinstance(s, bool) or not isinstance(s, int):
-            out.append((f"{path}[{i}]", f"expected an integer >= 0, {_got(s)}"))
+            out.append((f"{path}[{i}]", f"expected an integer >= 0, {got(s)}"))
         elif s < 0:
             out.append((f"{path}[{i}]", f"expected an integer >= 0, got {s}"))
     if not out and len(set(value)) != len(value):
@@ -231,8 +201,6 @@ class ScenarioEntry(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> ScenarioEntry:
-        from apfnav.scenarios.generators import GENERATORS
-
         problems: list[Problem] = []
         given = [k for k in _SOURCE_KEYS if getattr(self, k) is not None]
         extra = dict(self.model_extra or {})
@@ -247,12 +215,13 @@ class ScenarioEntry(BaseModel):
                     problems.append((key, f"{key!r} is only for generator blocks"))
             valid = [*_SOURCE_KEYS, "seeds"]
             for key in extra:
-                problems.append((key, _unknown(key, valid, "key", " in [[scenarios]]")))
+                problems.append((key, unknown_key_text(key, valid, "key", " in [[scenarios]]")))
         elif self.generator not in GENERATORS:
-            problems.append(("generator", _unknown(self.generator, list(GENERATORS), "generator")))
+            problems.append(
+                ("generator", unknown_key_text(self.generator, list(GENERATORS), "generator")))
         else:
             problems += GENERATORS[self.generator].problems(extra)
-        _raise(problems)
+        raise_problems(problems)
         return self
 
     @property
@@ -261,33 +230,79 @@ class ScenarioEntry(BaseModel):
         return dict(self.model_extra or {})
 
 
-class ControllerEntry(_Model):
-    """One ``[[controllers]]`` table."""
+def _entry_label(spec: str) -> str:
+    """The default label of a user's ``entry``: the factory's name."""
+    return spec.rsplit(":", 1)[-1].rsplit(".", 1)[-1]
 
-    name: str = Field(description="controller name: potential, plain or sequential")
-    label: str | None = Field(None, description="name in reports (default: the name)")
+
+class ControllerEntry(_Model):
+    """One ``[[controllers]]`` table: a registered ``name`` with config ``overrides``, or
+    a user's ``entry = "package.module:factory"`` with its ``params`` (the factory is
+    called as ``factory(scenario, **params)`` with each loaded scenario)."""
+
+    name: str | None = Field(None, description="a registered controller: potential, plain, "
+                                               "sequential, ...")
+    entry: str | None = Field(None, description="a user's factory: 'package.module:factory'")
+    label: str | None = Field(None, description="name in reports (default: the name, or the "
+                                                "entry's factory name)")
     overrides: dict[str, Any] = Field(default_factory=dict, description="config overrides")
+    params: dict[str, Any] = Field(default_factory=dict,
+                                   description="keyword parameters of the entry's factory")
 
     @model_validator(mode="after")
     def _check(self) -> ControllerEntry:
         problems: list[Problem] = []
-        known = _controllers()
-        if self.name not in known:
-            problems.append(("name", _unknown(self.name, list(known), "controller")))
+        if self.name is None and self.entry is None:
+            problems.append(("name", "required key is missing (or give a user's controller "
+                                     "as entry = 'package.module:factory')"))
+        elif self.name is not None and self.entry is not None:
+            problems.append(("", "expected exactly one of name (a registered controller) or "
+                                 "entry ('package.module:factory'), got both"))
+        elif self.name is not None:
+            known = _controllers()
+            if ":" in self.name:
+                problems.append(("name", f"{self.name!r} is a factory, not a registered name: "
+                                         f"write entry = {self.name!r}"))
+            elif self.name not in known:
+                problems.append(("name", unknown_key_text(self.name, list(known), "controller")))
+            else:
+                for key, msg in override_problems(self.name, self.overrides):
+                    problems.append((f"overrides.{key}" if key else "overrides", msg))
+            if self.params:
+                problems.append(("params", "'params' are the parameters of an entry's "
+                                           "factory; a registered controller takes overrides"))
         else:
-            for key, msg in override_problems(self.name, self.overrides):
-                problems.append((f"overrides.{key}" if key else "overrides", msg))
+            try:
+                _entry(self.entry)
+            except ConfigError as exc:
+                problems.append(("entry", str(exc).removeprefix("controller: ")))
+            else:
+                for key, msg in override_problems(self.entry, self.params):
+                    problems.append((f"params.{key}" if key else "params", msg))
+            if self.overrides:
+                problems.append(("overrides", "'overrides' are for a registered controller; "
+                                              "give an entry's factory its params"))
         if self.label is not None and not _NAME.match(self.label):
             problems.append(
                 ("label", f"expected letters, digits, '_', '-' or '.', got {self.label!r}")
             )
-        _raise(problems)
+        raise_problems(problems)
         return self
 
     @property
+    def controller(self) -> str:
+        """What runs: the registered name, or the ``entry`` string."""
+        return self.name if self.name is not None else str(self.entry)
+
+    @property
+    def table(self) -> dict[str, Any]:
+        """The ``overrides`` (a registered controller) or the ``params`` (an entry)."""
+        return self.overrides if self.name is not None else self.params
+
+    @property
     def display(self) -> str:
-        """The label (default: the controller name)."""
-        return self.label or self.name
+        """The label (default: the controller name, or the entry's factory name)."""
+        return self.label or self.name or _entry_label(str(self.entry))
 
 
 class SuiteSpec(_Model):
@@ -305,26 +320,26 @@ class SuiteSpec(_Model):
     @classmethod
     def _name(cls, v: str) -> str:
         if not _NAME.match(v):
-            _raise([("", f"expected letters, digits, '_', '-' or '.', got {v!r}")])
+            raise_problems([("", f"expected letters, digits, '_', '-' or '.', got {v!r}")])
         return v
 
     @field_validator("description")
     @classmethod
     def _description(cls, v: str) -> str:
         if "\n" in v:
-            _raise([("", "must be a single line")])
+            raise_problems([("", "must be a single line")])
         return v
 
     @field_validator("seeds")
     @classmethod
     def _seeds(cls, v: Any) -> Any:
-        _raise(_seeds_problems(v, ""))
+        raise_problems(_seeds_problems(v, ""))
         return v
 
     @model_validator(mode="after")
     def _check(self) -> SuiteSpec:
-        _raise(_duplicate_problems(
-            [(i, c.name, c.label, c.overrides) for i, c in enumerate(self.controllers)]))
+        raise_problems(_duplicate_problems(
+            [(i, c.controller, c.label, c.table) for i, c in enumerate(self.controllers)]))
         return self
 
 
@@ -335,7 +350,7 @@ def _duplicate_problems(controllers: Sequence[tuple[int, str, Any, Any]]) -> lis
     labels: dict[str, int] = {}
     configs: dict[str, int] = {}
     for i, name, label, overrides in controllers:
-        display = label or name
+        display = label or (_entry_label(name) if ":" in name else name)
         if display in labels:
             problems.append(
                 (
@@ -380,43 +395,10 @@ _FIELD_HELP = {
 }
 
 
-def _got(value: Any) -> str:
-    if isinstance(value, bool):
-        return f"got boolean {str(value).lower()}"
-    if isinstance(value, int):
-        return f"got integer {value}"
-    if isinstance(value, float):
-        return f"got float {value!r}"
-    if isinstance(value, str):
-        text = value if len(value) <= 40 else value[:37] + "..."
-        return f"got string {text!r}"
-    if isinstance(value, list | tuple):
-        return "got array"
-    if isinstance(value, dict):
-        return "got table"
-    return f"got {type(value).__name__}"
-
-
-def _unknown(key: str, valid: Sequence[str], noun: str = "key", where: str = "") -> str:
-    close = difflib.get_close_matches(str(key), list(valid), n=1, cutoff=0.6)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
-    return f"unknown {noun} {key!r}{where}{hint} (valid: {', '.join(valid)})"
-
-
-def _join(path: str, part: str | int) -> str:
-    if isinstance(part, int):
-        return f"{path}[{part}]"
-    if not part:
-        return path
-    if part.startswith("["):  # an index below ``path``
-        return f"{path}{part}"
-    return f"{path}.{part}" if path else part
-
-
 def _path(loc: Sequence[str | int]) -> str:
     out = ""
     for part in loc:
-        out = _join(out, part)
+        out = join_path(out, part)
     return out
 
 
@@ -430,23 +412,24 @@ def _problems(exc: ValidationError) -> list[Problem]:
         path = _path(loc)
         kind = err["type"]
         value = err.get("input")
-        if kind == _PROBLEMS:
+        if kind == PROBLEMS:
             for sub, msg in err["ctx"]["problems"]:
-                out.append((_join(path, sub), msg))
+                out.append((join_path(path, sub), msg))
             continue
         if kind == "extra_forbidden":
             parent = next((str(p) for p in reversed(loc[:-1]) if isinstance(p, str)), "")
             model = _MODELS.get(parent, SuiteSpec) if len(loc) > 1 else SuiteSpec
             where = f" in [[{parent}]]" if parent else ""
             noun = "key" if parent else "top-level key"
-            out.append((path, _unknown(str(loc[-1]), list(model.model_fields), noun, where)))
+            valid = list(model.model_fields)
+            out.append((path, unknown_key_text(str(loc[-1]), valid, noun, where)))
         elif kind == "missing":
             out.append((path, "required key is missing"))
         elif kind in _EXPECTED:
             last = next((str(p) for p in reversed(loc) if isinstance(p, str)), "")
             hint = _FIELD_HELP.get(last, "") if isinstance(value, dict) else ""
             expected = "an array of tables" if last in _FIELD_HELP else _EXPECTED[kind]
-            out.append((path, f"expected {expected}, {_got(value)}{hint}"))
+            out.append((path, f"expected {expected}, {got(value)}{hint}"))
         elif kind == "too_short":
             out.append((path, f"needs at least {err['ctx'].get('min_length')} entry"))
         elif kind in ("greater_than_equal", "less_than_equal", "greater_than", "less_than"):
@@ -471,11 +454,13 @@ def _raw_duplicate_problems(data: Any) -> list[Problem]:
         return []
     quads = []
     for i, c in enumerate(controllers):
-        if not isinstance(c, dict) or not isinstance(c.get("name"), str):
+        name = _raw_controller(c)
+        if name is None:
             continue
-        label, overrides = c.get("label"), c.get("overrides", {})
+        label = c.get("label")
+        overrides = c.get("overrides" if "name" in c else "params", {})
         if (label is None or isinstance(label, str)) and isinstance(overrides, dict):
-            quads.append((i, c["name"], label, overrides))
+            quads.append((i, name, label, overrides))
     return _duplicate_problems(quads)
 
 
@@ -505,15 +490,13 @@ def _load_entry(key: str, value: str, base_dir: Path | None, loaded: _Loaded) ->
     Raises:
         _EntryError: an unknown built-in name or a file that does not load.
     """
-    from apfnav.scenarios import builtin_scenarios, load_scenario
-
     origin = _entry_source(key, value, base_dir)
     if origin in loaded:
         return loaded[origin]
     try:
         if key == "builtin":
             if value not in builtin_scenarios():
-                raise _EntryError(_unknown(value, list(builtin_scenarios()),
+                raise _EntryError(unknown_key_text(value, list(builtin_scenarios()),
                                              "built-in scenario"))
             scenario = load_scenario(value)
         else:
@@ -524,14 +507,31 @@ def _load_entry(key: str, value: str, base_dir: Path | None, loaded: _Loaded) ->
     return scenario
 
 
+def _raw_controller(table: Any) -> str | None:
+    """The ``name`` or ``entry`` of a raw ``[[controllers]]`` table (None: neither, both,
+    or not a string: pydantic reports it)."""
+    if not isinstance(table, dict):
+        return None
+    given = [table[k] for k in ("name", "entry") if k in table]
+    return given[0] if len(given) == 1 and isinstance(given[0], str) else None
+
+
 def _runs_on(controller: str, dimension: int) -> bool:
     """Whether ``controller`` can run a scenario of ``dimension`` (sequential operation
-    moves up and down: 3D only)."""
-    return controller != "sequential" or dimension == 3
+    moves up and down: 3D only); True for a controller that does not resolve (reported
+    elsewhere)."""
+    try:
+        return _entry(controller).supports(dimension)
+    except ConfigError:
+        return True
 
 
 def _cannot_run(name: str) -> str:
-    return f"{name!r} cannot run any scenario of this suite (it needs a 3D scenario)"
+    try:
+        need = " or ".join(f"{d}D" for d in _entry(name).dimensions)
+    except ConfigError:  # pragma: no cover - reported elsewhere
+        need = "another"
+    return f"{name!r} cannot run any scenario of this suite (it needs a {need} scenario)"
 
 
 def _source_problems(data: Any, base_dir: Path | None, loaded: _Loaded) -> list[Problem]:
@@ -539,8 +539,6 @@ def _source_problems(data: Any, base_dir: Path | None, loaded: _Loaded) -> list[
     problems): unknown built-in scenarios, scenario files that do not load, and a
     ``sequential`` controller in a suite with no 3D scenario. The scenarios it loads are
     kept in ``loaded``."""
-    from apfnav.scenarios.generators import GENERATORS
-
     entries = data.get("scenarios") if isinstance(data, dict) else None
     if not isinstance(entries, list):
         return []
@@ -567,26 +565,17 @@ def _source_problems(data: Any, base_dir: Path | None, loaded: _Loaded) -> list[
     controllers = data.get("controllers")
     if known and dims and isinstance(controllers, list):
         for j, c in enumerate(controllers):
-            name = c.get("name") if isinstance(c, dict) else None
-            if isinstance(name, str) and not any(_runs_on(name, d) for d in dims):
-                problems.append((f"controllers[{j}].name", _cannot_run(name)))
+            name = _raw_controller(c)
+            if name is not None and not any(_runs_on(name, d) for d in dims):
+                key = "name" if "name" in c else "entry"
+                problems.append((f"controllers[{j}].{key}", _cannot_run(name)))
     return problems
 
 
 def suite_error(source: str, problems: Sequence[Problem]) -> SuiteError:
-    """A :class:`SuiteError`: one ``source: field: message`` line per problem."""
-    lines = [f"{source}: {f}: {m}" if f else f"{source}: {m}" for f, m in problems]
-    text = (
-        lines[0]
-        if len(lines) == 1
-        else (
-            f"{source}: {len(lines)} problems in the suite:\n" + "\n".join("  " + x for x in lines)
-        )
-    )
-    err = SuiteError(text)
-    err.source = source  # type: ignore[attr-defined]
-    err.problems = list(problems)  # type: ignore[attr-defined]
-    return err
+    """A :class:`SuiteError`: one ``source: field: message`` line per problem (attributes
+    ``source`` and ``problems``)."""
+    return problems_error(SuiteError, source, problems, "suite")
 
 
 # --------------------------------------------------------------------------------------
@@ -602,13 +591,19 @@ class RunSpec:
         suite: suite name.
         scenario: the :class:`~apfnav.scenarios.Scenario`.
         scenario_hash: ``scenario.scenario_hash()``.
-        controller: controller name.
+        controller: controller name (or a user's ``"package.module:factory"``).
         label: the controller's label in reports.
-        overrides: config overrides as :func:`apfnav.simulate` takes them (radians).
+        overrides: config overrides as :func:`apfnav.simulate` takes them (radians; a
+            user's factory's params).
         overrides_table: the overrides as written in the suite (stored as JSON).
-        config_hash: :func:`config_hash` of the controller and ``overrides_table``.
+        config_hash: the run's identity
+            (:attr:`apfnav.experiments.suites.identity.RunIdentity.config_hash`: resolved
+            configuration, backend, apfnav version).
         seed: the run's seed.
         straight_m: straight start-goal distance, m.
+        config_json: the resolved configuration (canonical JSON).
+        backend: ``"numba"`` (compiled kernels) or ``"numpy"``.
+        apfnav_version: the apfnav version the run is keyed by.
     """
 
     suite: str
@@ -621,6 +616,9 @@ class RunSpec:
     config_hash: str
     seed: int
     straight_m: float
+    config_json: str = "{}"
+    backend: str = ""
+    apfnav_version: str = ""
 
     @property
     def key(self) -> tuple[str, str, str, str, int]:
@@ -670,8 +668,6 @@ class Suite:
 
     @functools.cache  # noqa: B019 - one cache per (immutable) suite object is intended
     def _scenarios(self) -> list[tuple[int, Any, tuple[int, ...]]]:
-        from apfnav.scenarios.generators import GENERATORS
-
         out = []
         problems: list[Problem] = []
         default_seeds = _seed_list(self.spec.seeds)
@@ -699,8 +695,6 @@ class Suite:
         """The number of runs :meth:`runs` gives, without generating any scenario (built-in
         and file scenarios are loaded, once per suite; a scenario listed twice counts twice
         here)."""
-        from apfnav.scenarios.generators import GENERATORS
-
         default_seeds = _seed_list(self.spec.seeds)
         total = 0
         for entry in self.spec.scenarios:
@@ -712,7 +706,7 @@ class Suite:
                     dim, n = self._entry(entry).dimension, 1
                 except _EntryError:
                     return len(self.runs())  # raises the error naming the entry
-            ctrls = sum(1 for c in self.spec.controllers if _runs_on(c.name, dim))
+            ctrls = sum(1 for c in self.spec.controllers if _runs_on(c.controller, dim))
             total += n * ctrls * len(seeds)
         return total
 
@@ -726,25 +720,34 @@ class Suite:
 
     @functools.cache  # noqa: B019
     def _runs(self) -> tuple[RunSpec, ...]:
+        from apfnav.experiments.suites.identity import backend, run_identity
+
         scenarios = self.scenarios()
-        controllers = [
-            (c, override_kwargs(c.name, c.overrides), config_hash(c.name, c.overrides))
-            for c in self.spec.controllers
-        ]
+        controllers = [(c, override_kwargs(c.controller, c.table))
+                       for c in self.spec.controllers]
+        be = backend()
         out: list[RunSpec] = []
         used = [0] * len(controllers)
         seen: set[tuple] = set()
+        problems: list[Problem] = []
         for _, scenario, seeds in scenarios:
             h = scenario.scenario_hash()
             straight = float(
                 math.dist(scenario.start_position.tolist(), scenario.goal_position.tolist())
             )
-            for j, (c, kwargs, ch) in enumerate(controllers):
-                if not _runs_on(c.name, scenario.dimension):
+            for j, (c, kwargs) in enumerate(controllers):
+                if not _runs_on(c.controller, scenario.dimension):
                     continue
                 used[j] += 1
+                where = f"controllers[{j}]"
+                try:
+                    ident = run_identity(scenario, c.controller, kwargs, c.table,
+                                         backend_name=be)
+                except ConfigError as exc:  # a parameter the scenario's table makes invalid
+                    problems.append((where, f"on scenario {scenario.name!r}: {exc}"))
+                    continue
                 for seed in seeds:
-                    key = (h, c.name, ch, seed)
+                    key = (h, c.controller, ident.config_hash, seed)
                     if key in seen:  # the same scenario listed twice: run it once
                         continue
                     seen.add(key)
@@ -753,22 +756,26 @@ class Suite:
                             self.name,
                             scenario,
                             h,
-                            c.name,
+                            c.controller,
                             c.display,
                             dict(kwargs),
-                            dict(c.overrides),
-                            ch,
+                            dict(c.table),
+                            ident.config_hash,
                             int(seed),
                             straight,
+                            ident.config_json,
+                            ident.backend,
+                            ident.apfnav_version,
                         )
                     )
-        problems = [
-            (f"controllers[{j}].name", _cannot_run(c.name))
-            for j, ((c, _, _), n) in enumerate(zip(controllers, used, strict=True))
+        problems += [
+            (f"controllers[{j}].{'name' if c.name is not None else 'entry'}",
+             _cannot_run(c.controller))
+            for j, ((c, _), n) in enumerate(zip(controllers, used, strict=True))
             if n == 0
         ]
         if problems:
-            raise suite_error(self.source, problems)
+            raise suite_error(self.source, list(dict.fromkeys(problems)))
         return tuple(out)
 
 
@@ -798,20 +805,11 @@ def parse_suite(text: str, source: str = "<string>", base_dir: str | os.PathLike
 
 
 def _builtin_dir():
-    return resources.files("apfnav.experiments.suites").joinpath("builtin")
+    return builtin_dir("apfnav.experiments.suites")
 
 
-@functools.cache
 def _builtin_index() -> tuple[tuple[str, str], ...]:
-    out = []
-    for entry in _builtin_dir().iterdir():
-        if entry.name.endswith(".toml") and entry.is_file():
-            try:
-                description = str(tomllib.loads(entry.read_text("utf-8")).get("description", ""))
-            except (tomllib.TOMLDecodeError, OSError):  # pragma: no cover - tested
-                description = "(unreadable)"
-            out.append((entry.name[: -len(".toml")], description))
-    return tuple(sorted(out))
+    return builtin_index("apfnav.experiments.suites")
 
 
 def builtin_suites() -> dict[str, str]:
@@ -842,7 +840,7 @@ def load_suite(name_or_path: str | os.PathLike[str]) -> Suite:
                 [
                     (
                         "",
-                        _unknown(str(name_or_path), known, "suite")
+                        unknown_key_text(str(name_or_path), known, "suite")
                         + " or give the path of a suite file",
                     )
                 ],

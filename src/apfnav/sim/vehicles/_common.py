@@ -7,7 +7,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from apfnav.errors import ConfigError, InputError
+from apfnav.errors import InputError
 from apfnav.sim.state import VehicleState
 
 __all__ = ["Vehicle", "as_direction", "as_position", "as_speed", "wrap_angle"]
@@ -122,18 +122,6 @@ def as_speed(speed, default: float, maximum: float) -> float:
     if not (s >= 0.0 and math.isfinite(s)):
         raise InputError(f"speed must be None or a finite speed >= 0 in m/s, got {speed!r}")
     return s if s < maximum else maximum
-
-
-def positive(value, name: str, *, allow_zero: bool = False, unit: str = "") -> float:
-    """Validate a constructor argument as a finite positive float; ConfigError names it."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{name} must be a finite number > 0{unit}, got {value!r}") from exc
-    if isinstance(value, bool) or not math.isfinite(x) or x < 0.0 or (x == 0.0 and not allow_zero):
-        what = ">= 0" if allow_zero else "> 0"
-        raise ConfigError(f"{name} must be a finite number {what}{unit}, got {value!r}")
-    return x
 
 
 def make_state(t, position, velocity, attitude, speed, actuators) -> VehicleState:

@@ -34,6 +34,7 @@ import numpy as np
 
 from apfnav.errors import ConfigError, InputError
 from apfnav.sim.autopilot import HeadingDepthAutopilot
+from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
 from apfnav.sim.vehicles._codegen import sum_source
 from apfnav.sim.vehicles._common import (
@@ -43,7 +44,6 @@ from apfnav.sim.vehicles._common import (
     as_position,
     as_speed,
     make_state,
-    positive,
     wrap_angle,
 )
 from apfnav.sim.vehicles.remus100 import AUVParams
@@ -162,8 +162,6 @@ def _force_terms(P: AUVParams) -> dict[str, list[tuple[float, str]]]:
         ],
     }
 
-
-_sum_source = sum_source  # the generator moved to _codegen (shared with the MSS model)
 
 AUVModelParams = AUVParams | FossenAUVParams
 
@@ -307,19 +305,19 @@ class AUV:
             )
         self.params = params
         self._max_speed = top = params.max_speed
-        self.min_speed = positive(min_speed, "min_speed", allow_zero=True, unit=" m/s")
+        self.min_speed = finite_number(min_speed, "min_speed", low=0, unit=" m/s")
         if self.min_speed >= top:
             raise ConfigError(
                 f"min_speed must be < the top speed {top:.3f} m/s of "
                 f"{params.name}, got {min_speed!r}"
             )
-        self.speed = positive(speed, "speed", unit=" m/s")
+        self.speed = finite_number(speed, "speed", positive=True, unit=" m/s")
         if not (self.min_speed <= self.speed <= top):
             raise ConfigError(
                 f"speed must be within [min_speed, top speed] = [{self.min_speed:.3f}, "
                 f"{top:.3f}] m/s for {params.name}, got {speed!r}"
             )
-        self.radius = positive(radius, "radius", unit=" m")
+        self.radius = finite_number(radius, "radius", positive=True, unit=" m")
         try:
             cur = np.asarray(current, dtype=float)
         except (TypeError, ValueError) as exc:
@@ -328,12 +326,12 @@ class AUV:
             raise ConfigError(f"current must be a finite 3-vector in m/s, got {current!r}")
         self.current = cur.copy()
         self.current.setflags(write=False)
-        self.fin_max = positive(fin_max, "fin_max", unit=" rad")
+        self.fin_max = finite_number(fin_max, "fin_max", positive=True, unit=" rad")
         if self.fin_max > math.radians(45.0):
             raise ConfigError(f"fin_max must be <= 45 deg (0.785 rad), got {fin_max!r}")
-        self.fin_rate = positive(fin_rate, "fin_rate", unit=" rad/s")
-        self.thrust_tau = positive(thrust_tau, "thrust_tau", allow_zero=True, unit=" s")
-        self.max_substep = positive(max_substep, "max_substep", unit=" s")
+        self.fin_rate = finite_number(fin_rate, "fin_rate", positive=True, unit=" rad/s")
+        self.thrust_tau = finite_number(thrust_tau, "thrust_tau", low=0, unit=" s")
+        self.max_substep = finite_number(max_substep, "max_substep", positive=True, unit=" s")
         if self.max_substep > 0.1:
             raise ConfigError(
                 f"max_substep must be <= 0.1 s for RK4 stability, got {max_substep!r}"

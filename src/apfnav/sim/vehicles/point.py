@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from apfnav.errors import ConfigError, InputError
+from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
 from apfnav.sim.vehicles._common import (
     as_angle,
@@ -15,7 +16,6 @@ from apfnav.sim.vehicles._common import (
     as_position,
     as_speed,
     make_state,
-    positive,
     wrap_angle,
 )
 
@@ -43,8 +43,8 @@ class PointVehicle:
         if isinstance(dimension, bool) or dimension not in (2, 3):
             raise ConfigError(f"dimension must be 2 or 3, got {dimension!r}")
         self.dimension = int(dimension)
-        self.speed = positive(speed, "speed", unit=" m/s")
-        self.radius = positive(radius, "radius", unit=" m")
+        self.speed = finite_number(speed, "speed", positive=True, unit=" m/s")
+        self.radius = finite_number(radius, "radius", positive=True, unit=" m")
         if self.dimension == 2:
             self.actuator_names: tuple[str, ...] = ("heading",)
         else:

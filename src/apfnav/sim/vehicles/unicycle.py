@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from apfnav.errors import InputError
+from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
 from apfnav.sim.vehicles._common import (
     as_angle,
@@ -15,7 +16,6 @@ from apfnav.sim.vehicles._common import (
     as_position,
     as_speed,
     make_state,
-    positive,
     wrap_angle,
 )
 
@@ -74,13 +74,13 @@ class Unicycle:
         heading_gain: float = 4.0,
         max_substep: float = 0.05,
     ) -> None:
-        self.speed = positive(speed, "speed", unit=" m/s")
-        self.turn_rate = positive(turn_rate, "turn_rate", unit=" rad/s")
-        self.accel = positive(accel, "accel", unit=" m/s^2")
-        self.turn_accel = positive(turn_accel, "turn_accel", unit=" rad/s^2")
-        self.radius = positive(radius, "radius", unit=" m")
-        self.heading_gain = positive(heading_gain, "heading_gain", unit=" 1/s")
-        self.max_substep = positive(max_substep, "max_substep", unit=" s")
+        self.speed = finite_number(speed, "speed", positive=True, unit=" m/s")
+        self.turn_rate = finite_number(turn_rate, "turn_rate", positive=True, unit=" rad/s")
+        self.accel = finite_number(accel, "accel", positive=True, unit=" m/s^2")
+        self.turn_accel = finite_number(turn_accel, "turn_accel", positive=True, unit=" rad/s^2")
+        self.radius = finite_number(radius, "radius", positive=True, unit=" m")
+        self.heading_gain = finite_number(heading_gain, "heading_gain", positive=True, unit=" 1/s")
+        self.max_substep = finite_number(max_substep, "max_substep", positive=True, unit=" s")
         self.energy_weights = np.array([1.0 / self.speed, 0.5 / self.turn_rate])
         self.energy_weights.setflags(write=False)
         self._state: VehicleState | None = None
