@@ -18,6 +18,7 @@ nav:
       - The apfnav command: cli.md
       - Connecting to a vehicle: integration.md
   - Design:
+      - Architecture: architecture.md
       - The controller: controller.md
       - Numerics: numerics.md
       - Performance: performance.md

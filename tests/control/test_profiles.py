@@ -118,7 +118,8 @@ def test_vehicle_file_form_round_trip():
 
 def test_vehicle_file_form_errors():
     data = VehicleProfile(**AUV).to_dict()
-    with pytest.raises(ConfigError, match="overshot_deg: unknown key.*did you mean 'overshoot_deg'"):
+    with pytest.raises(ConfigError,
+                       match="overshot_deg: unknown key.*did you mean 'overshoot_deg'"):
         VehicleProfile.from_dict({**data, "overshot_deg": 1.0})
     del data["turn_radius"]
     with pytest.raises(ConfigError, match="missing key.*turn_radius"):
@@ -144,7 +145,8 @@ def test_paper_beams_match_the_simulator():
 def test_forward_looking_matches_the_generators():
     from apfnav.scenarios import generators
 
-    paper = [{"azimuth_deg": a, "elevation_deg": e} for a, e in SensorProfile.paper_beams().beams_deg]
+    paper = [{"azimuth_deg": a, "elevation_deg": e}
+             for a, e in SensorProfile.paper_beams().beams_deg]
     built = [(b["azimuth_deg"], b["elevation_deg"]) for b in generators._fls_beams(paper)]
     fls = SensorProfile.forward_looking(range=30)
     assert list(fls.beams_deg) == built

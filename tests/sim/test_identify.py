@@ -273,14 +273,14 @@ def test_nan(auv):
     _, log, _ = auv
     bad = {**log, "yaw": log["yaw"].copy()}
     bad["yaw"][100] = np.nan
-    _bad(bad, r"column 'yaw' has 1 NaN .*row 101 \(t = 10\.0")
+    _bad(bad, r"column 'yaw' has 1 NaN .*row 101 \(t = 10 s\)")
 
 
 def test_time_going_back(auv):
     _, log, _ = auv
     bad = {**log, "t": log["t"].copy()}
     bad["t"][40], bad["t"][41] = bad["t"][41], bad["t"][40]
-    _bad(bad, r"time must increase: row 42 has t = 4\.0")
+    _bad(bad, r"time must increase: row 42 has t = 4 s after t = 4\.1 s")
 
 
 def test_too_slow(auv):
@@ -293,21 +293,26 @@ def test_too_short(auv):
     _bad({k: v[:10] for k, v in log.items()}, r"too short: 10 rows")
 
 
+def _without(log: dict, a: int, b: int) -> dict:
+    """``log`` without rows ``a:b``, later rows moved back in time to keep the rate."""
+    out = {k: np.concatenate([v[:a], v[b:]]) for k, v in log.items()}
+    out["t"] = np.concatenate([log["t"][:a], log["t"][b:] - log["t"][b] + log["t"][a]])
+    return out
+
+
 def test_no_zigzag(auv):
     _, log, fit = auv
-    _bad({k: v[: fit.zigzags[0].start] for k, v in log.items()}, r"no zig-zag")
+    _bad(_without(log, fit.zigzags[0].start, fit.zigzags[0].stop), r"no zig-zag: three or more")
 
 
 def test_no_turning_circle(auv):
     _, log, fit = auv
-    _bad({k: v[fit.turn.stop + 10:] for k, v in log.items()}, r"no turning circle")
-    # cut in the middle of the circle: too short, with the angle turned
-    a, b = fit.turn.start, fit.turn.start + (fit.turn.stop - fit.turn.start) // 3
-    cut = {k: np.concatenate([v[:b], v[fit.turn.stop:]]) for k, v in log.items()}
-    cut["t"] = np.concatenate([log["t"][:b], log["t"][fit.turn.stop:] - log["t"][fit.turn.stop]
-                               + log["t"][b]])
-    assert a < b
-    _bad(cut, r"turning circle too short: the heading turned only \d+ deg")
+    tf = fit.turn
+    _bad(_without(log, tf.start, tf.stop), r"no turning circle: a heading set-point held")
+    # the circle cut short after 300 deg: too short, with the angle turned
+    third = tf.start + int(0.85 * (tf.stop - tf.start) / 2)
+    _bad(_without(log, third, tf.stop), r"turning circle too short: the heading turned only "
+                                        r"\d+ deg .* needs at least 450 deg")
 
 
 def test_no_pitch_steps(auv):
@@ -359,7 +364,7 @@ def test_fly_options_are_checked():
         fly_trials("point", zigzag_holds=2)
     with pytest.raises(ConfigError, match="turn_direction must be"):
         fly_trials("point", turn_direction=0)
-    with pytest.raises(ConfigError, match=r"vehicle: boat: unknown preset .*point"):
+    with pytest.raises(ConfigError, match=r"vehicle: boat: unknown preset; valid: point"):
         make_preset("boat")
 
 

@@ -127,13 +127,13 @@ def identify_cmd(
     if dimension is not None and dimension not in (2, 3):
         raise ConfigError(f"--dimension: expected 2 or 3, got {dimension}")
     rng = _speed_range(speed_range)
+    model = ident.make_preset(vehicle) if vehicle is not None else None
+    if model is not None and dimension is not None and dimension != model.dimension:
+        raise ConfigError(f"--dimension: the {vehicle!r} preset is {model.dimension}D, "
+                          f"got {dimension}")
     check_out_dir(out)
     files = []
-    if vehicle is not None:
-        model = ident.make_preset(vehicle)
-        if dimension is not None and dimension != model.dimension:
-            raise ConfigError(f"--dimension: the {vehicle!r} preset is {model.dimension}D, "
-                              f"got {dimension}")
+    if model is not None:
         typer.echo(f"flying the trials on {vehicle} ...", err=True)
         table = ident.fly_trials(model)
         if rng is None:

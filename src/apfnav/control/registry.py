@@ -41,6 +41,7 @@ __all__ = [
     "ControllerCheckError",
     "ControllerEntry",
     "check_controller",
+    "entries",
     "get",
     "names",
     "register",

@@ -60,15 +60,16 @@ Fitted quantities (:class:`TrialFit`, units SI and rad):
 * heading step response of the turning circle, the first 180 deg: first order plus dead
   time, ``r(t) = R (1 - exp(-(t - t0 - d) / T))``, fitted on the heading; the effective
   heading lag is ``d + T`` (the time the heading trails an instant turn at rate R);
-* first-order Nomoto ``T r' + r = K delta``: with a ``rudder`` column, least squares on
-  the turning circle (``K`` then known); without it, T of the step response (the
-  autopilot holds the rudder at its limit, K delta_max = R). **Checked on the zig-zag**
-  (the first-order fit depends on the manoeuvre, Artyszuk 2018): with the rudder, the
-  model driven by the logged rudder over the whole zig-zag; without it, the yaw-rate
-  reversal after each set-point switch, until the heading has come back a quarter of the
-  step, with the rudder at its opposite limit. ``check_error`` is the RMS of the
-  predicted minus the measured yaw rate over the steady turn rate; ``check_time_constant``
-  is T refitted on the zig-zag;
+* first-order Nomoto ``T r' + r = K delta``: the profile's T is the step response's T
+  (the autopilot puts the rudder at its limit, K delta_max = R), the same with or
+  without a rudder column; with one, K = steady rate / steady rudder, and T, K are also
+  fitted with the logged rudder (output-error least squares). **Checked on the zig-zag**
+  (the first-order fit depends on the manoeuvre, Artyszuk 2018): the step model
+  predicts the yaw-rate reversal after each set-point switch, until the heading has come
+  back a quarter of the step, with the rudder at its opposite limit; the rudder model is
+  driven by the logged rudder over the whole zig-zag. ``check_error`` is the RMS of the
+  predicted minus the measured yaw rate over the steady turn rate;
+  ``check_time_constant`` is T refitted on the zig-zag (:class:`NomotoFit`);
 * overshoot: the largest excursion of the heading past a zig-zag set-point it was
   approaching (the profile holds the largest over all holds);
 * climb: steady pitch and climb rate over the second half of each pitch step; the
@@ -123,6 +124,7 @@ MAX_SAMPLE_INTERVAL = 0.5  # s: 2 Hz or faster
 HOLD_TOL = 1e-3  # rad: a set-point changing less than this between rows is held
 TURN_OFFSET_MIN = math.radians(30.0)
 TURN_MIN_ANGLE = 2.0 * math.pi  # the turning circle must turn at least this
+TURN_SHORT_MIN = 0.5 * math.pi  # a shorter held-offset turn is not called a turning circle
 STEADY_AFTER = 2.0 * math.pi  # steady turning is taken after the first full turn
 STEADY_MIN_ANGLE = 0.5 * math.pi  # ... and must cover at least this much more heading
 FIT_ANGLE = math.pi  # the step response is fitted on the first half turn
@@ -226,7 +228,8 @@ def sensor_profile(sensor: Any) -> SensorProfile:
     from apfnav.sim.sensors import BeamSensor, LidarSensor, OmniSensor
 
     if isinstance(sensor, BeamSensor):
-        beams = [(math.degrees(b.azimuth), math.degrees(b.elevation)) for b in sensor.beams]
+        beams = [(round(math.degrees(b.azimuth), 9), round(math.degrees(b.elevation), 9))
+                 for b in sensor.beams]
         return SensorProfile(range=sensor.max_range, beams_deg=beams)
     if isinstance(sensor, LidarSensor):
         return SensorProfile(range=sensor.max_range, kind="lidar",
@@ -721,20 +724,21 @@ def _clean(cols: dict[str, np.ndarray], src: str, dimension: int | None
         bad = np.flatnonzero(~np.isfinite(v))
         if bad.size:
             k = int(bad[0])
+            when = float(cols["t"][k])
             raise InputError(f"{src}: column {name!r} has {bad.size} NaN or infinite "
-                             f"value(s), the first at row {k + 1} (t = {cols['t'][k]!r})")
+                             f"value(s), the first at row {k + 1} (t = {when:.6g} s)")
     t = cols["t"]
     dt = np.diff(t)
     back = np.flatnonzero(dt <= 0.0)
     if back.size:
         k = int(back[0]) + 1
-        raise InputError(f"{src}: time must increase: row {k + 1} has t = {t[k]!r} after "
-                         f"t = {t[k - 1]!r}")
+        raise InputError(f"{src}: time must increase: row {k + 1} has t = {float(t[k]):.6g} s "
+                         f"after t = {float(t[k - 1]):.6g} s")
     slow = np.flatnonzero(dt > MAX_SAMPLE_INTERVAL * (1.0 + 1e-9))
     if slow.size:
         k = int(slow[0]) + 1
-        raise InputError(f"{src}: samples {dt[k - 1]:g} s apart at row {k + 1} "
-                         f"(t = {t[k]!r}): a trial log needs 2 Hz or faster")
+        raise InputError(f"{src}: samples {float(dt[k - 1]):.3g} s apart at row {k + 1} "
+                         f"(t = {float(t[k]):.6g} s): a trial log needs 2 Hz or faster")
     has_vertical = all(c in cols for c in _VERTICAL)
     if dimension is None:
         steps = "pitch_cmd" in cols and bool(np.any(np.abs(cols["pitch_cmd"]) > PITCH_STEP_MIN))
@@ -908,7 +912,7 @@ def _find_turns(log: Mapping[str, np.ndarray], exclude: np.ndarray, src: str
         out.append(TurnFit(a, b, steady, fit_stop, s, float(turned), radius, circle,
                            dpsi / dur, path / dur, R, d, T, rms))
     if not out:
-        if best_short > 0.0:
+        if best_short >= TURN_SHORT_MIN:
             raise InputError(
                 f"{src}: turning circle too short: the heading turned only "
                 f"{math.degrees(best_short):.0f} deg with the set-point held ahead; the fit "
@@ -1037,6 +1041,9 @@ def _nomoto(log: Mapping[str, np.ndarray], turn: TurnFit, zigzags: list[ZigzagFi
             if e >= r.shape[0] or a < 1:
                 continue
             windows.append((a, e, s, float(t[a]), float(r[a - 1])))
+    if not windows:  # pragma: no cover - a zig-zag has two reversals inside the log
+        return NomotoFit(T, check_time_constant=None, check_error=None,
+                         note="no zig-zag reversal inside the log to check on", **extra)
     idx = np.concatenate([np.arange(a, e) for a, e, *_ in windows])
     sgn = np.concatenate([np.full(e - a, s) for a, e, s, *_ in windows])
     ts = np.concatenate([np.full(e - a, t_s) for a, e, _, t_s, _ in windows])
@@ -1057,7 +1064,7 @@ def _nomoto(log: Mapping[str, np.ndarray], turn: TurnFit, zigzags: list[ZigzagFi
         e_ = predict(d_[..., None], T_[..., None]) - meas
         return np.einsum("...n,...n->...", e_, e_)
 
-    _, Tc = _zoom_search(sse, [(0.0, span), (0.0, span)])
+    _, Tc = _zoom_search(sse, [(0.0, span), (0.0, 4.0 * span)])  # T may outlast the window
     return NomotoFit(T, check_time_constant=Tc, check_error=err,
                      check_windows=tuple((a, e) for a, e, *_ in windows), **extra)
 
