@@ -17,6 +17,8 @@ nav:
       - Installing: install.md
       - The apfnav command: cli.md
       - Connecting to a vehicle: integration.md
+      - Identifying a vehicle: identify.md
+      - Your own controller: custom-controller.md
   - Design:
       - Architecture: architecture.md
       - The controller: controller.md

@@ -1,7 +1,7 @@
 """Median latency of AvoidanceController.step() for several memory sizes, 2D and 3D.
 
 Run: python benchmarks/bench_controller.py [--repeat N]
-Target (issue 2): <= 30 us per step at 64 stored points on a 2-core machine.
+Target: <= 30 us per step at 64 stored points on a 2-core machine.
 The memory is pre-filled to the size asked (capacity = size); each step brings 3
 detections (the paper's three beams). The vehicle is held still; in the first two regimes
 the deadlock detector runs every step but its thresholds are out of reach

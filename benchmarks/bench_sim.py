@@ -1,7 +1,7 @@
 """Wall time of one built-in scenario run per controller, and simulated seconds per wall second.
 
 Run: python benchmarks/bench_sim.py [--scenario vertical-3d] [--repeat 3]
-Target (issue 3): a 3D AUV run at least 200x faster than real time on one core.
+Target: a 3D AUV run at least 200x faster than real time on one core.
 Each run records the full trajectory (every dynamics step) but not the detection points.
 """
 
