@@ -108,6 +108,24 @@ def load_runs(
         conn.close()
 
 
+def describe(path: Path) -> str:
+    """Schema version, apfnav version(s) and backend(s) recorded in a results file."""
+    conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+    try:
+        cols = {r[1] for r in conn.execute("PRAGMA table_info(runs)")}
+        row = conn.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+        parts = [f"schema {row[0] if row else '?'}"]
+        for col in ("apfnav_version", "version", "backend"):
+            if col in cols:
+                vals = [str(r[0]) for r in conn.execute(f'SELECT DISTINCT "{col}" FROM runs')]
+                parts.append(f"{col} {','.join(sorted(vals)) or '-'}")
+        return "; ".join(parts)
+    except sqlite3.Error:
+        return "schema ?"
+    finally:
+        conn.close()
+
+
 def rel_diff(a: float | None, b: float | None) -> float:
     """``|a - b| / max(|a|, |b|)``; 0 for equal values (None and NaN included), inf if
     only one is None or NaN."""
@@ -193,8 +211,8 @@ def compare(
             st.only_after += 1
             only.append(("after", key, r))
 
-    print(f"before: {before}\nafter:  {after}\nrtol: {rtol:g}; metrics: {', '.join(metrics)}",
-          file=out)
+    print(f"before: {before} ({describe(before)})\nafter:  {after} ({describe(after)})\n"
+          f"rtol: {rtol:g}; metrics: {', '.join(metrics)}", file=out)
     header = ["suite", "before", "after", "matched", "outcomes equal", "runs equal",
               *[f"max rel {m}" for m in metrics], "success b/a", "collided b/a",
               "only before", "only after"]

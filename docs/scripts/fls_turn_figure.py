@@ -15,7 +15,7 @@ from apfnav.plots.paths import plot_paths
 from apfnav.scenarios.generators import generate
 from apfnav.sim.simulate import simulate
 
-# overrides on the FLS set (generators.FLS_CONTROLLER) that the world carries
+# overrides on the FLS set (preset "auv-fls" of apfnav.presets) that the world carries
 GRADIENT = {"descent": "gradient", "body_radius": 0.0}
 REACHABLE = {"reach_carry_turn": False, "reach_truncate": False, "reach_horizon": 30.0}
 VARIANTS = (("gradient (AUV set)", GRADIENT), ("reachable", REACHABLE),

@@ -19,7 +19,7 @@ from apfnav.control.controller import AvoidanceController, Command, PlainPotenti
 from apfnav.control.profiles import SensorProfile, VehicleProfile
 from apfnav.errors import ApfnavError, ConfigError, InputError, ScenarioError
 
-__version__ = "0.1.0"
+__version__ = "0.2.0.dev0"
 
 __all__ = [
     "AvoidanceController",

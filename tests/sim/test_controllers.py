@@ -111,3 +111,20 @@ def test_simulate_rejects_a_command_that_is_not_a_unit_direction():
         apfnav.simulate(sc, f"{__name__}:toward", overrides={"scale": 2.0})
     with pytest.raises(ConfigError, match="no attribute 'nope'"):
         apfnav.simulate(sc, f"{__name__}:nope")
+
+
+def test_the_plain_potential_takes_only_the_eq_1_to_4_subset():
+    """A plain entry's own overrides name only what eq. 1-4 read; the scenario's shared
+    [controller] table is read for that subset (its other keys are the method's)."""
+    import apfnav
+    from apfnav.control.plain import PLAIN_KEYS
+    from apfnav.errors import ConfigError
+    from apfnav.sim.controllers import get
+
+    scenario = apfnav.load_scenario("vertical-3d")  # preset "auv": braking_factor etc.
+    entry = get("plain")
+    assert entry.build(scenario, {"w_o": 0.5}).config.w_o == 0.5
+    for key in ("capacity", "descent", "escape_bias"):
+        with pytest.raises(ConfigError, match=f"{key}: unknown parameter of the plain"):
+            entry.build(scenario, {key: 3})
+    assert set(entry.configuration(scenario, {})) == set(PLAIN_KEYS)

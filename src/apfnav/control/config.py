@@ -103,7 +103,7 @@ class ControllerConfig:
         virtual_obstacle_gain: weight multiplier of the virtual obstacle stored at the
             deadlock position (>= 0; 0 stores none).
         escape_scale: what the escape's side vector is weighed against (see
-            :func:`apfnav.control.controller.escape_direction`): ``"goal"`` (default), the
+            :func:`apfnav.control.escape.escape_direction`): ``"goal"`` (default), the
             destination's full pull, so the obstacles' push keeps priority near them;
             ``"unit"`` (apfnav 0.1), the field's direction, which lets the side bias drive
             the vehicle into an obstacle beside it (a wall of a corridor or a trap).
@@ -351,7 +351,9 @@ FEATURES: dict[str, tuple[str, ...]] = {
 descents of those names), ``"speed"`` (speed control, on when ``speed_clearance > 0``).
 Setting one while its feature is off is an error (it would be ignored); switching
 ``descent`` with :meth:`ControllerConfig.with_overrides` drops the other descents' values.
-``speed_margin`` is read by the lookahead descent and by speed control."""
+``speed_margin`` is read by the lookahead descent and by speed control. The vehicle's
+facts (``sensor_range``, ``reaction_distance``, ``body_radius``) are accepted whatever is
+on: a design from the vehicle sets them all."""
 
 
 DESCENT_TABLE: dict[str, dict[str, str]] = {

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -10,8 +13,35 @@ from apfnav.control.config import ControllerConfig
 from apfnav.control.field import attraction, repulsion
 from apfnav.control.inputs import as_detections, as_time, as_vector
 from apfnav.control.weights import goal_weight
+from apfnav.errors import ConfigError, unknown_names
 
-__all__ = ["PlainPotential"]
+__all__ = ["PLAIN_KEYS", "PlainConfig", "PlainPotential"]
+
+PLAIN_KEYS = ("sensor_range", "reaction_distance", "w_o", "w_d", "min_distance",
+              "near_goal_distance")
+"""The :class:`~apfnav.ControllerConfig` fields :class:`PlainPotential` reads."""
+
+
+class PlainConfig:
+    """The validator of parameters given to :class:`PlainPotential` itself (a suite's
+    overrides of a ``plain`` entry): the eq. 1-4 subset :data:`PLAIN_KEYS`, checked as
+    :class:`~apfnav.ControllerConfig` values. A scenario's ``[controller]`` table, shared
+    with the potential method, is read for that subset and the rest left to the method
+    that reads it."""
+
+    @classmethod
+    def file_keys(cls) -> list[str]:
+        """The keys a ``plain`` entry's overrides may use."""
+        return list(PLAIN_KEYS)
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any]) -> ControllerConfig:
+        """The values checked as a :class:`~apfnav.ControllerConfig`."""
+        unread = [k for k in table if k not in PLAIN_KEYS]
+        if unread:
+            raise ConfigError(unknown_names(unread, PLAIN_KEYS, "parameter of the plain "
+                                            "potential (it reads eq. 1-4 only)"))
+        return ControllerConfig(**table)
 
 
 class PlainPotential(ControllerBase):

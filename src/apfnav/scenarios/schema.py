@@ -842,7 +842,7 @@ class Scenario(_Model):
         """The ``ControllerConfig`` the simulator's ``potential`` and ``plain`` controllers
         use on this scenario: the vehicle's and the sensor's facts (``sensor_range``,
         ``reaction_distance``, ``deadlock_window``, see
-        :func:`apfnav.sim.simulate.vehicle_hints`), then the ``[controller]`` table, then
+        :func:`apfnav.sim.build.vehicle_hints`), then the ``[controller]`` table, then
         ``overrides``: a team reusing it in its own loop gets the simulator's scales."""
         return potential_config(self, overrides)
 

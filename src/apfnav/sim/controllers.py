@@ -22,6 +22,7 @@ from typing import Any
 from apfnav.baselines.sequential import SequentialConfig, SequentialOperation
 from apfnav.control.config import ControllerConfig, merge_tables
 from apfnav.control.controller import AvoidanceController, PlainPotential
+from apfnav.control.plain import PLAIN_KEYS, PlainConfig
 from apfnav.control.registry import (
     ControllerEntry,
     check_controller,
@@ -75,6 +76,7 @@ def _potential(scenario: Any, *, vehicle: Any = None, **overrides: Any) -> Avoid
 
 
 def _plain(scenario: Any, *, vehicle: Any = None, **overrides: Any) -> PlainPotential:
+    PlainConfig.from_table(overrides)  # only what eq. 1-4 read
     return PlainPotential(potential_config(scenario, overrides, vehicle), scenario.goal_position)
 
 
@@ -109,6 +111,11 @@ def _potential_configuration(scenario: Any, params: Mapping[str, Any]) -> dict[s
     return _json(potential_config(scenario, params, _last_vehicle[1]).resolved())
 
 
+def _plain_configuration(scenario: Any, params: Mapping[str, Any]) -> dict[str, Any]:
+    full = _potential_configuration(scenario, params)
+    return {k: full[k] for k in PLAIN_KEYS}
+
+
 def _sequential_configuration(scenario: Any, params: Mapping[str, Any]) -> dict[str, Any]:
     return _json(sequential_config(scenario, params))
 
@@ -124,8 +131,8 @@ BUILTIN: tuple[ControllerEntry, ...] = (
         color="#e08000",  # orange: the textbook reference
         description="eq. 1-4 alone on the current detections, fixed weights (textbook "
                     "reference)",
-        reference=1, config_class=ControllerConfig, compiled=True, takes_vehicle=True,
-        configuration=_potential_configuration),
+        reference=1, config_class=PlainConfig, compiled=True, takes_vehicle=True,
+        configuration=_plain_configuration),
     ControllerEntry(
         "sequential", _sequential, label="sequential operation", color="#d62728",  # red
         description="sequential operation: turn, up, straight, down (3D only)",

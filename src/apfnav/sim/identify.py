@@ -92,7 +92,11 @@ from typing import Any
 import numpy as np
 
 from apfnav.control.profiles import SensorProfile, VehicleProfile
-from apfnav.errors import ConfigError, InputError
+from apfnav.errors import ConfigError, InputError, unknown_names
+from apfnav.io import write_csv
+from apfnav.sim.checks import finite_number
+from apfnav.sim.sensors import BeamSensor, LidarSensor, OmniSensor
+from apfnav.sim.vehicles import AUV, REMUS100, REMUS100_MSS, PointVehicle, Unicycle
 
 __all__ = [
     "LOG_COLUMNS",
@@ -146,31 +150,26 @@ FOLLOW_TOL = math.radians(1.0)  # a pitch step followed within this did not hit 
 
 
 def _point2() -> Any:
-    from apfnav.sim.vehicles import PointVehicle
 
     return PointVehicle(dimension=2, speed=1.0, radius=0.5)
 
 
 def _point3() -> Any:
-    from apfnav.sim.vehicles import PointVehicle
 
     return PointVehicle(dimension=3, speed=1.0, radius=0.5)
 
 
 def _unicycle() -> Any:
-    from apfnav.sim.vehicles import Unicycle
 
     return Unicycle()
 
 
 def _auv() -> Any:
-    from apfnav.sim.vehicles import AUV, REMUS100_MSS
 
     return AUV(REMUS100_MSS)
 
 
 def _auv_prestero() -> Any:
-    from apfnav.sim.vehicles import AUV, REMUS100
 
     return AUV(REMUS100)
 
@@ -194,7 +193,6 @@ def make_preset(name: str) -> Any:
     try:
         factory = VEHICLE_PRESETS[name]
     except (KeyError, TypeError):
-        from apfnav.errors import unknown_names
 
         raise ConfigError("vehicle: " + unknown_names([name], VEHICLE_PRESETS, "preset")
                           ) from None
@@ -205,7 +203,6 @@ def vehicle_facts(vehicle: Any) -> dict[str, Any]:
     """``{"speed_range": (lowest, highest), "hull_radius": r}`` of a vehicle model (m/s,
     m): the facts a log cannot show. AUV: ``(min_speed, max_speed)``; point robot and
     unicycle: ``(0, speed)``; another model: its ``min_speed`` and ``max_speed``."""
-    from apfnav.sim.vehicles import AUV, PointVehicle, Unicycle
 
     if isinstance(vehicle, AUV):
         lo, hi = float(vehicle.min_speed), float(vehicle.max_speed)
@@ -225,7 +222,6 @@ def sensor_profile(sensor: Any) -> SensorProfile:
     """The :class:`SensorProfile` of a simulator sensor (:class:`~apfnav.sim.sensors.
     OmniSensor`, :class:`~apfnav.sim.sensors.BeamSensor`, :class:`~apfnav.sim.sensors.
     LidarSensor`)."""
-    from apfnav.sim.sensors import BeamSensor, LidarSensor, OmniSensor
 
     if isinstance(sensor, BeamSensor):
         beams = [(round(math.degrees(b.azimuth), 9), round(math.degrees(b.elevation), 9))
@@ -252,7 +248,6 @@ def _wrap1(a: float) -> float:
 
 
 def _option(value: Any, name: str, low: float, high: float, unit: str) -> float:
-    from apfnav.sim.checks import finite_number
 
     x = finite_number(value, name, low=low, unit=unit)
     if x > high:
@@ -426,7 +421,6 @@ def write_log(log: Mapping[str, Any], path: str | os.PathLike[str],
               decimals: int | None = None) -> Path:
     """Write a trial log as CSV (header row; full float precision, or rounded to
     ``decimals`` decimal places as a real logger would)."""
-    from apfnav.io import write_csv
 
     cols = {k: np.asarray(v, dtype=float) for k, v in log.items()}
     if decimals is not None:

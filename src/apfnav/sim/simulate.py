@@ -58,7 +58,7 @@ class SimResult:
     wall_s: float
 
     def plot(self, path: str | None = None, **kwargs: Any):
-        """Draw the path over the world (needs ``apfnav[plot]``); save to ``path`` if given."""
+        """Draw the path over the world (needs the ``plot`` extra); save to ``path`` if given."""
         from apfnav.plots.paths import plot_result
 
         return plot_result(self, path, **kwargs)

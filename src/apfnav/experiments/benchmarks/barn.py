@@ -40,7 +40,10 @@ import numpy as np
 
 from apfnav.control.presets import preset, preset_difference
 from apfnav.errors import ConfigError
+from apfnav.experiments.suites import RunSpec
+from apfnav.experiments.suites.identity import backend, run_identity
 from apfnav.scenarios import Scenario
+from apfnav.sim.controllers import names, resolve
 
 __all__ = [
     "BARN_CONTROLLER",
@@ -295,8 +298,6 @@ class BarnSuite:
         """One :class:`apfnav.experiments.suites.RunSpec` per (world, label, seed), keyed
         by its resolved configuration, backend and version
         (:mod:`apfnav.experiments.suites.identity`)."""
-        from apfnav.experiments.suites import RunSpec
-        from apfnav.experiments.suites.identity import backend, run_identity
 
         be = backend()
         out = []
@@ -326,7 +327,6 @@ def controller_preset(label: str) -> tuple[str, dict[str, Any]]:
     if label in CONTROLLER_PRESETS:
         controller, overrides = CONTROLLER_PRESETS[label]
         return controller, dict(overrides)
-    from apfnav.sim.controllers import names, resolve
 
     if ":" not in label and label not in names():
         known = list(dict.fromkeys([*CONTROLLER_PRESETS, *names()]))

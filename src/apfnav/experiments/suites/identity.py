@@ -19,6 +19,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import apfnav
+from apfnav.control import jit
+from apfnav.sim.controllers import resolve
+
 __all__ = ["RUN_HASH_VERSION", "RunIdentity", "backend", "run_identity"]
 
 RUN_HASH_VERSION = "apfnav-run-v2"
@@ -46,7 +50,6 @@ class RunIdentity:
 
 def backend() -> str:
     """``"numba"`` when the compiled kernels are used in this process, else ``"numpy"``."""
-    from apfnav.control import jit
 
     return "numba" if jit.enabled() else "numpy"
 
@@ -80,8 +83,6 @@ def run_identity(scenario: Any, controller: Any, params: Mapping[str, Any] | Non
     Raises:
         ConfigError: an unknown controller or parameters it rejects.
     """
-    import apfnav
-    from apfnav.sim.controllers import resolve
 
     entry = resolve(controller)
     config = _canonical(entry.resolved_config(scenario, dict(params or {})))

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from apfnav.errors import ConfigError, ScenarioError, SuiteError
+from apfnav.experiments.suites.identity import backend, run_identity
 from apfnav.scenarios import builtin_scenarios, load_scenario
 from apfnav.scenarios.common import (
     PROBLEMS,
@@ -57,6 +58,7 @@ from apfnav.scenarios.common import (
 )
 from apfnav.scenarios.common import override_problems as table_problems
 from apfnav.scenarios.generators import GENERATORS
+from apfnav.sim.controllers import entries, resolve
 
 __all__ = [
     "GENERATOR_SEED_STRIDE",
@@ -85,14 +87,12 @@ _SOURCE_KEYS = ("builtin", "file", "generator")
 
 
 def _controllers() -> dict[str, str]:
-    from apfnav.sim.controllers import entries
 
     return {e.name: e.description for e in entries()}
 
 
 def _entry(controller: str) -> Any:
     """The registry entry of ``controller`` (a name or ``"package.module:factory"``)."""
-    from apfnav.sim.controllers import resolve
 
     return resolve(controller)
 
@@ -720,7 +720,6 @@ class Suite:
 
     @functools.cache  # noqa: B019
     def _runs(self) -> tuple[RunSpec, ...]:
-        from apfnav.experiments.suites.identity import backend, run_identity
 
         scenarios = self.scenarios()
         controllers = [(c, override_kwargs(c.controller, c.table))
