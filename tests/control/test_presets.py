@@ -56,6 +56,9 @@ def test_a_feature_setting_with_its_feature_off_is_an_error():
             assert getattr(ControllerConfig(**on, **{name: value}), name) == value
     with pytest.raises(ConfigError, match="speed_margin"):
         ControllerConfig(speed_margin=0.2)
+    with pytest.raises(ConfigError, match="approach_distance: read only with approach_gain"):
+        ControllerConfig(approach_gain=0.0, approach_distance=30.0)
+    assert ControllerConfig(approach_gain=0.0).approach_distance is None
 
 
 def test_switching_the_descent_drops_the_old_descents_settings():

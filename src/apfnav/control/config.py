@@ -277,6 +277,11 @@ class ControllerConfig:
                         f"speed_clearance {self.speed_clearance:g}; in a file: "
                         f"{_file_name(name)}), got {getattr(self, name)!r}"
                     )
+        if self.approach_distance is not None and self.approach_gain == 0.0:
+            raise ConfigError(
+                f"approach_distance: read only with approach_gain > 0 (the rise of the "
+                f"weights on approach is off), got {self.approach_distance!r}"
+            )
         if (self.speed_margin != defaults["speed_margin"] and self.descent != "lookahead"
                 and self.speed_clearance <= 0.0):
             raise ConfigError(
