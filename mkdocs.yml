@@ -22,6 +22,7 @@ nav:
   - Design:
       - Architecture: architecture.md
       - The controller: controller.md
+      - Designing the parameters: design.md
       - Numerics: numerics.md
       - Performance: performance.md
       - Vehicle models: vehicles.md

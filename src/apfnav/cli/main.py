@@ -437,6 +437,9 @@ def _register_extensions() -> None:
     from apfnav.cli.identify import register as register_identify
 
     register_identify(app)
+    from apfnav.cli.design import register as register_design
+
+    register_design(app)
     try:
         from apfnav.cli.barn import register as register_barn
     except ImportError:  # pragma: no cover - the benchmark package is optional

@@ -1,0 +1,329 @@
+"""A controller parameter set designed from the vehicle's and the sensor's facts.
+
+The paper's future work: "a weighting coefficients design method in consideration of the
+detection range of the sensor and the dynamic characteristics of the robot".
+:func:`design` takes a :class:`~apfnav.control.profiles.VehicleProfile` (measured by
+:func:`apfnav.sim.identify.identify` or written from a data sheet) and a
+:class:`~apfnav.control.profiles.SensorProfile` and returns a :class:`Design`: a
+:class:`~apfnav.control.config.ControllerConfig`, the designed values, one reason per
+value, the geometric feasibility (:mod:`apfnav.control.feasibility`) and its warnings.
+
+The design is NOT the default of any scenario, suite or preset: nothing in the project
+uses it unless asked (``overrides=design(v, s).values``, ``apfnav design``). Its few free
+constants are in :data:`FREE_CONSTANTS`, seeded from what today's presets imply and not
+yet fitted. The derivation is in ``docs/design.md``. Units: m, s, m/s, rad.
+
+Notation: ``v`` cruise speed, ``R`` tightest turning radius, ``L = v * lag`` the lag run,
+``h`` the hull radius, ``S`` the sensor range, ``D_w`` the distance needed to turn away
+from a wall across the track (``L + R + h``; ``L + h`` for a vehicle that stops or turns
+on the spot). "Turner": a vehicle that cannot turn on the spot (``R > 0``); "spot": one
+that can.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+from apfnav.control.config import (
+    DERIVED_FROM_SENSOR_RANGE,
+    ControllerConfig,
+    ResolvedConfig,
+    nested_table,
+)
+from apfnav.control.feasibility import Feasibility, feasibility
+from apfnav.control.profiles import SensorProfile, VehicleProfile
+from apfnav.errors import ConfigError
+
+__all__ = ["FREE_CONSTANTS", "Design", "design"]
+
+FREE_CONSTANTS: Mapping[str, float] = MappingProxyType({
+    # Balance distance of one stored coordinate (where its push equals the far goal's
+    # pull) as a fraction of a turner's reaction distance R + L. Seeded from preset `auv`:
+    # sqrt(w_o = 0.3) * 20.8 m = 11.39 m, over R + L = 20.8 + 2.51 m of the REMUS profile.
+    "balance_fraction": 0.489,
+    # braking_factor of a vehicle that cannot stop: the fraction of a braking push kept
+    # (the rest steers). Seeded from preset `auv` (REMUS, minimum speed 1.2 m/s): 0.6.
+    "braking_no_stop": 0.6,
+    # near_goal_distance of a vehicle that cannot stop, in turning radii: inside it the
+    # goal's pull grows so the vehicle does not graze past and loop back. Preset `auv`:
+    # 40 m, "about two turn radii" of 20.8 m.
+    "near_goal_turns": 2.0,
+    # path_halfwidth of a turner as a fraction of D_w: obstacles this far off the line to
+    # the goal count half. Preset `auv`: 6 m over D_w = 23.8 m of the REMUS profile.
+    "path_fraction": 0.25,
+    # The escape_duration cap lets this many escapes in a row (each escape_growth times
+    # longer) run their full distance. Seeded from the default 30 s of preset
+    # `point-robot` (4 m, doubling, 1 m/s: the 4th escape needs 32 s).
+    "escape_repeats": 4.0,
+    # escape_growth of a vehicle that stops and turns on the spot: preset `point-robot`'s
+    # doubling (the standard search for an unknown distance). A turner keeps the
+    # default 1.5, on which preset `auv` was chosen.
+    "escape_growth_spot": 2.0,
+    # deadlock_window is at least the time to run this many sensor ranges at cruise
+    # speed. Seeded from preset `point-robot`: 10 s at 1 m/s with an 8 m sensor.
+    "window_ranges": 1.25,
+    # Speed control (a vehicle that can stop and has a heading lag): full speed needs this
+    # many times D_w of free way ahead (speed_clearance; slow_clearance is D_w itself).
+    # Seeded near preset `barn-clutter` (1.5 m for the unicycle's D_w = 0.69 m).
+    "speed_clearance_factor": 2.0,
+    # Smallest commanded speed fraction of a vehicle that can stop (preset
+    # `barn-clutter`: 0.02); a vehicle that cannot stop gets its lowest speed / cruise.
+    "min_speed_stop": 0.02,
+})
+"""The free constants of the method, name -> value (dimensionless). Seeded from today's
+presets (see the comments); to be fitted on training worlds. Everything else follows
+from the profiles, or is the paper's default fraction of the sensor range
+(:data:`~apfnav.control.config.DERIVED_FROM_SENSOR_RANGE`) where no vehicle fact bears on
+a length."""
+
+_ORDER = ("sensor_range", "reaction_distance", "w_o", "w_d", "influence_distance",
+          "near_goal_distance", "approach_distance", "approach_gain", "braking_factor",
+          "path_halfwidth", "merge_distance", "forget_distance", "pin_radius",
+          "deadlock_window", "min_progress", "escape_distance", "escape_growth",
+          "escape_duration", "body_radius", "descent", "reach_horizon", "reach_delay",
+          "reach_clearance", "reach_carry_turn", "reach_truncate", "speed_clearance",
+          "slow_clearance", "min_speed")
+
+
+@dataclass(frozen=True)
+class Design:
+    """A designed parameter set (:func:`design`).
+
+    Attributes:
+        config: the :class:`~apfnav.control.config.ControllerConfig` (defaults plus
+            :attr:`values`).
+        values: the designed fields, flat :class:`ControllerConfig` names -> value (what
+            ``apfnav.simulate(..., overrides=...)`` takes).
+        reasons: one short reason per designed field, with the formula or fact it came
+            from.
+        feasibility: the geometric figures (:func:`~apfnav.control.feasibility.feasibility`).
+        warnings: the feasibility's warnings and the design's own.
+        vehicle: the vehicle profile designed for.
+        sensor: the sensor profile designed for.
+    """
+
+    config: ControllerConfig
+    values: Mapping[str, Any]
+    reasons: Mapping[str, str]
+    feasibility: Feasibility
+    warnings: tuple[str, ...]
+    vehicle: VehicleProfile
+    sensor: SensorProfile
+
+    def resolved(self) -> ResolvedConfig:
+        """The configuration with its derived lengths filled in."""
+        return self.config.resolved()
+
+    def table(self) -> str:
+        """A printable text table: parameter, value, reason."""
+        rows = [(name, _fmt(value), self.reasons[name]) for name, value in self.values.items()]
+        w1 = max(len("parameter"), *(len(r[0]) for r in rows))
+        w2 = max(len("value"), *(len(r[1]) for r in rows))
+        lines = [f"{'parameter':<{w1}}  {'value':<{w2}}  reason",
+                 f"{'-' * w1}  {'-' * w2}  {'-' * 6}"]
+        lines += [f"{a:<{w1}}  {b:<{w2}}  {c}" for a, b, c in rows]
+        return "\n".join(lines)
+
+    def toml(self) -> str:
+        """The ``[controller]`` table in the file form
+        (:func:`~apfnav.control.config.nested_table`), values rounded to 4 significant
+        digits."""
+        table = nested_table({k: _round(v) for k, v in self.values.items()})
+        head = ["[controller]"]
+        subs = []
+        for key, value in table.items():
+            if isinstance(value, dict):
+                inner = ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items())
+                subs.append(f"{key} = {{ {inner} }}")
+            else:
+                head.append(f"{key} = {_toml_value(value)}")
+        return "\n".join(head + subs) + "\n"
+
+
+def design(vehicle: VehicleProfile, sensor: SensorProfile) -> Design:
+    """The parameter set designed for ``vehicle`` with ``sensor`` (module docstring,
+    ``docs/design.md``). Deterministic; no simulation."""
+    feas = feasibility(vehicle, sensor)
+    v, lag, r, h = vehicle.speed, vehicle.heading_lag, vehicle.turn_radius, vehicle.hull_radius
+    big_l = vehicle.lag_distance
+    s = sensor.range
+    d_w = feas.wall_distance
+    spot = vehicle.can_turn_on_spot
+    c = FREE_CONSTANTS
+    f = DERIVED_FROM_SENSOR_RANGE
+    vals: dict[str, Any] = {}
+    why: dict[str, str] = {}
+
+    def put(name: str, value: Any, reason: str) -> None:
+        vals[name] = value
+        why[name] = reason
+
+    put("sensor_range", s, f"the sensor's range, {s:g} m")
+
+    # descent: the reachable paths need a turner and a sensor that sees the water the
+    # turn goes into, at the vehicle's depth
+    wide = feas.looks_ahead and feas.level_azimuth + 1e-9 >= feas.turn_bearing
+    reachable = (not spot) and wide
+    # reaction distance and the obstacle weight
+    if spot:
+        react = max(big_l + h, f["reaction_distance"] * s)
+        put("reaction_distance", react,
+            f"turns on the spot: max(L + h = {big_l + h:.2f} m, the paper's "
+            f"{f['reaction_distance']:g} x S = {f['reaction_distance'] * s:.2f} m)")
+        put("w_o", 1.0, "turns on the spot: one coordinate balances the goal's pull at the "
+                        "reaction distance (w_o = 1, the paper's)")
+    else:
+        balance = c["balance_fraction"] * (r + big_l)
+        react = r if reachable else r + big_l
+        if reachable:
+            put("reaction_distance", react,
+                f"turning radius R = {r:.2f} m (the reachable descent's arc radius; the lag "
+                "run is reach_delay)")
+        else:
+            put("reaction_distance", react,
+                f"R + L = {r:.2f} + {big_l:.2f} m (turning radius plus lag run; preset "
+                "auv takes R alone, w_o makes up for it)")
+        put("w_o", (balance / react) ** 2,
+            f"(b / reaction_distance)^2, balance distance b = {c['balance_fraction']:g} x "
+            f"(R + L) = {balance:.2f} m (one coordinate's push equals the goal's pull)")
+    put("w_d", 1.0, "the unit of the weights (w_o is in units of w_d)")
+    # lengths of the field
+    put("influence_distance", f["influence_distance"] * max(s, d_w),
+        f"{f['influence_distance']:g} x max(S, D_w = {d_w:.2f} m): every coordinate seen "
+        "or within the turn-away distance keeps pushing (Khatib's region of influence)")
+    if vehicle.can_stop:
+        put("near_goal_distance", f["near_goal_distance"] * s,
+            f"can stop: the paper's {f['near_goal_distance']:g} x S")
+    else:
+        put("near_goal_distance", c["near_goal_turns"] * r,
+            f"cannot stop: {c['near_goal_turns']:g} x R = {c['near_goal_turns']:g} x {r:.2f} m "
+            "(the goal's pull grows inside it; no grazing past and looping back)")
+    if vehicle.can_stop and spot:
+        put("approach_gain", 0.0, "stops and turns at once: the rise would only steepen a "
+                                  "gap's walls into a barrier (preset point-robot)")
+    else:
+        put("approach_gain", 1.0, "cannot stop or turn on the spot: the rise makes it turn "
+                                  "away sooner (the default)")
+        put("approach_distance", s, "the sensor range: weights rise as the vehicle closes "
+                                    "on what it sees")
+    if vehicle.can_stop:
+        put("braking_factor", 1.0, "can stop: a braking push brakes it (the paper's field)")
+    else:
+        put("braking_factor", c["braking_no_stop"],
+            f"cannot stop (lowest speed {vehicle.speed_range[0]:g} m/s): "
+            f"{1 - c['braking_no_stop']:.0%} of a braking push steers instead")
+    if spot:
+        put("path_halfwidth", f["path_halfwidth"] * s,
+            f"turns on the spot: the paper's {f['path_halfwidth']:g} x S")
+    else:
+        put("path_halfwidth", c["path_fraction"] * d_w,
+            f"{c['path_fraction']:g} x D_w = {c['path_fraction']:g} x {d_w:.2f} m: an obstacle "
+            "that far off the line to the goal is passed by a gentle turn")
+    # memory
+    put("merge_distance", 2.0 * h, f"the hull's diameter 2h = {2 * h:.2f} m: the vehicle "
+                                   "cannot pass between two points closer than that")
+    put("forget_distance", max(d_w, f["forget_distance"] * s),
+        f"max(D_w = {d_w:.2f} m, {f['forget_distance']:g} x S): a passed obstacle farther "
+        "behind is seen again in time if the vehicle turns back")
+    put("pin_radius", s, "the sensor range: what it sees is kept during an escape")
+    # deadlock and escape
+    quarter = math.inf if spot else 0.5 * math.pi * r / v
+    turn_time = 0.0 if spot else quarter + lag
+    window = max(turn_time, c["window_ranges"] * s / v)
+    put("deadlock_window", window,
+        f"max(quarter turn + lag = {turn_time:.1f} s, {c['window_ranges']:g} x S / v = "
+        f"{c['window_ranges'] * s / v:.1f} s)" if not spot else
+        f"turns on the spot: {c['window_ranges']:g} x S / v = {window:.1f} s")
+    put("min_progress", 2.0 * h, f"the hull's diameter {2 * h:.2f} m: moving less is "
+                                 "standing still")
+    esc = f["escape_distance"] * max(s, d_w)
+    put("escape_distance", esc, f"{f['escape_distance']:g} x max(S, D_w): half a view "
+                                "away, at least half the turn-away distance")
+    growth = c["escape_growth_spot"] if (vehicle.can_stop and spot) else 1.5
+    put("escape_growth", growth, "stops and turns on the spot: doubling (preset "
+                                 "point-robot)" if growth != 1.5 else
+        "the default 1.5 (preset auv's)")
+    n = c["escape_repeats"]
+    duration = esc * growth ** (n - 1.0) / v + turn_time
+    put("escape_duration", duration,
+        f"the {n:g}th escape in a row ({esc:.1f} x {growth:g}^{n - 1:g} m) at v"
+        + ("" if spot else f", plus a quarter turn and the lag ({turn_time:.1f} s)"))
+    put("body_radius", h, f"the hull radius, {h:g} m")
+    # descent
+    if reachable:
+        put("descent", "reachable",
+            f"turns on an arc and the sensor sees {feas.level_azimuth_deg:.0f} deg either "
+            f"side at depth, past the turn's end at {feas.turn_bearing_deg:.0f} deg")
+        put("reach_delay", big_l, f"the lag run L = v x lag = {big_l:.2f} m")
+        put("reach_horizon", big_l + math.pi * r,
+            f"L + half a turn, pi R = {math.pi * r:.1f} m")
+        put("reach_clearance", h + big_l, "hull plus lag run: the predicted path's error")
+        put("reach_carry_turn", big_l > 0.0, "the lag run follows the turn the vehicle is "
+                                             "in" if big_l > 0 else "no lag")
+        put("reach_truncate", True, "no progress counted through an obstacle")
+    else:
+        why_not = ("turns on the spot" if spot else
+                   f"the sensor sees only {feas.level_azimuth_deg:.0f} deg either side at "
+                   f"depth, the turn ends {feas.turn_bearing_deg:.0f} deg off the track")
+        put("descent", "gradient", f"eq. 4 (the paper's): {why_not}; the lookahead needs "
+                                   "dense clutter, a world fact, not a vehicle's")
+    # speed control: only where slowing shortens the lag run
+    lowest = vehicle.speed_range[0] / v
+    if vehicle.can_stop and big_l > 0.0:
+        put("speed_clearance", c["speed_clearance_factor"] * d_w,
+            f"{c['speed_clearance_factor']:g} x D_w free ahead for full speed (it can stop)")
+        put("slow_clearance", d_w, "D_w of hull clearance ahead for full speed")
+        put("min_speed", c["min_speed_stop"], "can stop: crawl while the way is open")
+    else:
+        reason = ("no heading lag: it turns at once, slowing gains nothing" if big_l == 0.0
+                  else f"cannot slow below {lowest:.0%} of cruise: it would shorten the "
+                       f"{d_w:.1f} m turn-away by {(1 - lowest) * big_l:.1f} m only")
+        put("speed_clearance", 0.0, f"off: {reason}")
+    values = {k: _clean(vals[k]) for k in _ORDER if k in vals}
+    reasons = {k: why[k] for k in values}
+    try:
+        config = ControllerConfig().with_overrides(**values)
+    except ConfigError as exc:  # pragma: no cover - every designed value is in range
+        raise ConfigError(f"design: internal inconsistency: {exc}") from exc
+    warnings = list(feas.warnings)
+    if not reachable and not spot and feas.looks_ahead and not wide:
+        warnings.append("the reachable descent is not designed: the sensor does not see "
+                        "where the avoiding turn goes")
+    return Design(config=config, values=MappingProxyType(values),
+                  reasons=MappingProxyType(reasons), feasibility=feas,
+                  warnings=tuple(warnings), vehicle=vehicle, sensor=sensor)
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, float) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def _round(value: Any) -> Any:
+    if isinstance(value, float) and value != 0.0:
+        return float(f"{value:.4g}")
+    return value
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float):
+        text = repr(value)
+        return text if ("." in text or "e" in text) else text + ".0"
+    return str(value)
