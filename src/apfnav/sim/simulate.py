@@ -184,6 +184,7 @@ def simulate(
             det = sensor.sense(world, state, rng)
             n_det = int(det.points.shape[0])
             cmd = _command(ctrl.step(state.position, det.points, state.t, state), dim, name)
+            rec.record_returns(det.points)  # a reference, for the collision-cause metrics
             if record_hits:
                 rec.record_hits(det.points)
         rec.record(state, cmd.mode, cmd.w_d, cmd.memory_size, n_det, cmd.escapes)
@@ -211,6 +212,7 @@ def simulate(
     metrics = compute_metrics(
         traj, world, goal, goal_radius=scenario.goal.radius, vehicle_radius=radius,
         count_escapes=count_escapes,
+        returns=rec.returns(dim) if outcome == "collided" else None,
     )
     return SimResult(scenario, name, int(seed), outcome, metrics, traj, world,
                      time.perf_counter() - wall0)

@@ -101,6 +101,7 @@ class TrajectoryRecorder:
         self._rows: list[tuple] = []
         self._hits: list[np.ndarray] = []
         self._hit_rows: list[np.ndarray] = []
+        self._returns: list[tuple[int, np.ndarray]] = []
 
     def record(self, state, mode: str, w_d: float, memory_size: int, detections: int,
                escapes: int) -> None:
@@ -113,6 +114,25 @@ class TrajectoryRecorder:
         if points.shape[0]:
             self._hits.append(points)
             self._hit_rows.append(np.full(points.shape[0], len(self._rows), dtype=np.int64))
+
+    def record_returns(self, points: np.ndarray) -> None:
+        """Keep a reference to the detection points of the scan taken at the current row,
+        whatever ``record_hits``: one list append per control step (no copy), read back by
+        :meth:`returns` only when needed (the collision-cause metrics of a collided run).
+        ``points`` must not be modified afterwards (the sensor makes a new array per scan).
+        """
+        if points.shape[0]:
+            self._returns.append((len(self._rows), points))
+
+    def returns(self, dimension: int) -> tuple[np.ndarray, np.ndarray]:
+        """Every recorded return: points (H, D), m, and the row (H,) at which each was
+        seen (the vehicle's position and time at that row are the trajectory's)."""
+        if not self._returns:
+            return np.empty((0, dimension)), np.empty(0, dtype=np.int64)
+        rows = np.repeat(np.fromiter((r for r, _ in self._returns), dtype=np.int64,
+                                     count=len(self._returns)),
+                         [p.shape[0] for _, p in self._returns])
+        return np.concatenate([p for _, p in self._returns]), rows
 
     def freeze(self, dimension: int) -> Trajectory:
         rows = self._rows

@@ -9,6 +9,8 @@ import pytest
 
 from apfnav.experiments.batch.report import (
     ReportError,
+    collision_summary,
+    collision_table,
     markdown_table,
     median_of_ratios,
     ratio_of_totals,
@@ -305,3 +307,37 @@ def test_generic_report_carries_the_barn_section(tmp_path):
     assert p.returncode == 0, p.stderr
     text = (tmp_path / "rep" / "report.md").read_text()
     assert "DWA (published)" in text and "Score" in text
+
+
+def test_collision_table(tmp_path):
+    path = tmp_path / "hits.sqlite"
+
+    def hit(seen_m, seen_s):
+        return {**_m(False, collided=True), "hit_seen": 0 if seen_m is None else 1,
+                "hit_first_seen_m": seen_m, "hit_first_seen_s": seen_s}
+
+    with ResultStore(path) as store:
+        for i, (m, s) in enumerate([(30.0, 20.0), (10.0, 6.0), (20.0, 12.0), (None, None)]):
+            store.add_run(_spec("s", f"w{i}", "plain"), "collided", hit(m, s), 1.0)
+        store.add_run(_spec("s", "w4", "plain"), "collided", _m(False, collided=True), 1.0)
+        store.add_run(_spec("s", "w5", "plain"), "arrived", _m(True, time_s=3.0), 1.0)
+        store.add_run(_spec("s", "w0", "potential"), "arrived", _m(True, time_s=3.0), 1.0)
+        store.add_run(_spec("t", "w0", "potential"), "collided", hit(None, None), 1.0)
+        rows = store.rows()
+    stats = {(c.suite, c.label): c for c in collision_summary(rows)}
+    assert set(stats) == {("s", "plain"), ("t", "potential")}  # only groups with collisions
+    p = stats["s", "plain"]
+    assert (p.collisions, p.seen, p.never_seen, p.not_measured) == (5, 3, 1, 1)
+    assert p.seen_m_median == 20.0 and (p.seen_m_min, p.seen_m_max) == (10.0, 30.0)
+    assert p.seen_s_median == 12.0
+    t = stats["t", "potential"]
+    assert (t.collisions, t.seen, t.never_seen) == (1, 0, 1) and math.isnan(t.seen_m_median)
+    table = collision_table(collision_summary(rows))
+    lines = table.strip().splitlines()
+    assert lines[0].startswith("| Suite | Controller | Collisions | Seen | Never seen")
+    assert all(line.count("|") == lines[0].count("|") for line in lines)
+    assert "| s | plain | 5 | 3 | 1 | 1 | 20.0 | 10.0–30.0 | 12.0 |" in lines
+    assert "| t | potential | 1 | 0 | 1 | 0 | — | — | — |" in lines
+    assert collision_table([]) == ""
+    md = write_report(path, tmp_path / "rep", figures=False, exports=False).markdown
+    assert "## Collisions by first detection of the part hit" in md and table in md

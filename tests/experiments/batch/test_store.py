@@ -183,3 +183,33 @@ def test_a_file_of_a_newer_schema_is_refused(tmp_path):
     con.close()
     with pytest.raises(StoreError, match="newer apfnav"):
         ResultStore(path)
+
+
+def test_collision_cause_columns_and_a_file_from_before_them(tmp_path):
+    path = tmp_path / "r.sqlite"
+    hit = {**METRICS, "success": False, "collided": True, "time_s": None,
+           "hit_seen": 1, "hit_first_seen_m": 29.5, "hit_first_seen_s": 19.0}
+    never = {**hit, "hit_seen": 0, "hit_first_seen_m": None, "hit_first_seen_s": None}
+    with ResultStore(path) as store:
+        types = {r[1]: r[2] for r in store._conn.execute("PRAGMA table_info(runs)")}
+        assert types["hit_seen"] == "INTEGER"
+        assert types["hit_first_seen_m"] == types["hit_first_seen_s"] == "REAL"
+        store.add_run(spec(0), "collided", hit, 0.1)
+        store.add_run(spec(1), "collided", never, 0.1)
+        store.add_run(spec(2), "arrived", METRICS, 0.1)  # a dict without the keys: NULL
+        got = [(r["hit_seen"], r["hit_first_seen_m"], r["hit_first_seen_s"])
+               for r in store.rows()]
+    assert got == [(1, 29.5, 19.0), (0, None, None), (None, None, None)]
+    # a schema-2 file written before the metrics existed: the columns are added, NULL
+    old = tmp_path / "old2.sqlite"
+    with ResultStore(old) as store:
+        store.add_run(spec(0), "collided", hit, 0.1)
+    con = sqlite3.connect(old)
+    with con:
+        for key in ("hit_seen", "hit_first_seen_m", "hit_first_seen_s"):
+            con.execute(f'ALTER TABLE runs DROP COLUMN "{key}"')
+    con.close()
+    with ResultStore(old, create=False) as store:
+        row = store.rows()[0]
+        assert row["collided"] == 1 and row["hit_seen"] is None
+        assert set(RUN_COLUMNS) <= set(store.columns())

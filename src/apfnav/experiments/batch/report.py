@@ -14,7 +14,10 @@ For each suite and controller (its label):
   median explodes when the reference spends almost nothing in most pairs (a sequential
   run on an almost straight track); the ratio of totals does not. The reference is
   ``--reference`` if given, else the suite's controller of highest ``reference`` rank in
-  the controller registry (``sequential``, then ``plain``).
+  the controller registry (``sequential``, then ``plain``);
+- over its collided runs (:func:`collision_summary`), how many had the part hit seen
+  before the impact, never seen, or not measured, and the median first-detection
+  distance of the part hit (the ``hit_*`` metrics of :mod:`apfnav.sim.metrics`).
 
 Files written to the output directory (each atomically: written to a temporary file in
 the same directory, then renamed): ``report.md``, ``runs.parquet``, ``runs.csv``,
@@ -38,12 +41,16 @@ from apfnav.experiments.batch.store import ResultStore
 from apfnav.experiments.benchmarks.barn_report import barn_section
 from apfnav.experiments.stats import Z95, wilson_interval
 from apfnav.io import atomic_path, write_text
+from apfnav.sim.metrics import HIT_NEAR_M
 
 __all__ = [
     "Z95",
+    "CollisionStats",
     "GroupStats",
     "Report",
     "ReportError",
+    "collision_summary",
+    "collision_table",
     "default_reference",
     "markdown_table",
     "median_of_ratios",
@@ -364,6 +371,79 @@ def _figures(out: Path, suite: str, stats: Sequence[GroupStats]) -> list[Path]:
     return files
 
 
+@dataclass(frozen=True)
+class CollisionStats:
+    """The collided runs of one (suite, controller label) by first detection of the part
+    hit (the ``hit_*`` metrics, :mod:`apfnav.sim.metrics`)."""
+
+    suite: str
+    label: str
+    collisions: int
+    seen: int
+    never_seen: int
+    not_measured: int
+    seen_m_median: float
+    seen_m_min: float
+    seen_m_max: float
+    seen_s_median: float
+    first_seen_m: tuple[float, ...] = field(default=(), repr=False)
+
+
+def collision_summary(rows: Sequence[dict[str, Any]]) -> list[CollisionStats]:
+    """Per (suite, label) with at least one collided run, in order of first appearance:
+    how many were seen before the impact (``hit_seen`` = 1), never seen (0) or not
+    measured (NULL: stored before the metric existed), and over the seen ones the median
+    (min, max) first-detection distance, m, and the median time from it to the impact, s."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        if r.get("collided"):
+            groups.setdefault((r["suite"], r["label"]), []).append(r)
+    out = []
+    for (suite, label), rs in groups.items():
+        seen = [r for r in rs if r.get("hit_seen") == 1]
+        dist = [float(r["hit_first_seen_m"]) for r in seen if r.get("hit_first_seen_m") is not None]
+        secs = [float(r["hit_first_seen_s"]) for r in seen if r.get("hit_first_seen_s") is not None]
+        out.append(CollisionStats(
+            suite=suite, label=label, collisions=len(rs), seen=len(seen),
+            never_seen=sum(r.get("hit_seen") == 0 for r in rs),
+            not_measured=sum(r.get("hit_seen") is None for r in rs),
+            seen_m_median=_median(dist), seen_m_min=min(dist, default=math.nan),
+            seen_m_max=max(dist, default=math.nan), seen_s_median=_median(secs),
+            first_seen_m=tuple(dist),
+        ))
+    return out
+
+
+_COLLISION_HEADER = (
+    "| Suite | Controller | Collisions | Seen | Never seen | Not measured "
+    "| First seen median (m) | First seen min–max (m) | Seen before impact median (s) |"
+)
+
+
+def collision_table(stats: Sequence[CollisionStats]) -> str:
+    """The collided runs by first detection (:func:`collision_summary`) as a markdown
+    table; "" when no run collided."""
+    if not stats:
+        return ""
+    lines = [_COLLISION_HEADER, "|" + "---|" * _COLLISION_HEADER.count(" |")]
+    for s in stats:
+        span = "—" if math.isnan(s.seen_m_min) else f"{s.seen_m_min:.1f}–{s.seen_m_max:.1f}"
+        lines.append(
+            f"| {s.suite} | {s.label} | {s.collisions} | {s.seen} | {s.never_seen} "
+            f"| {s.not_measured} | {_f(s.seen_m_median)} | {span} | {_f(s.seen_s_median)} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+_COLLISION_NOTES = """\
+The part of the obstacle hit: the sensor returns within {near:g} m of the impact point
+(the surface point nearest the vehicle when it collided). "Seen": some return of the run
+fell there before the impact; "First seen": the distance from the vehicle to it at the
+first control step it did, and how long before the impact that was. "Never seen": no
+return ever fell there. "Not measured": stored before these metrics existed.
+"""
+
+
 @dataclass
 class Report:
     """What :func:`write_report` produced."""
@@ -421,6 +501,10 @@ def write_report(
     refs = sorted({s.reference for s in stats if s.reference})
     ref_text = " / ".join(refs) if refs else "none (no reference controller in the results)"
     parts = [f"# apfnav batch report: {Path(db).name}\n", table, _NOTES.format(ref=ref_text)]
+    collisions = collision_table(collision_summary(rows))
+    if collisions:
+        parts.append("\n## Collisions by first detection of the part hit\n\n" + collisions
+                     + "\n" + _COLLISION_NOTES.format(near=HIT_NEAR_M))
     if errors:
         parts.append(f"\n{len(errors)} run(s) raised an error (see the `errors` table):\n")
         for e in errors[:20]:

@@ -18,6 +18,9 @@ Tables:
 - ``meta``: ``schema_version`` (:data:`SCHEMA_VERSION`). A file of another schema version
   is refused with a :class:`StoreError` saying what to do (schema 1, apfnav 0.1.0 before
   this change, keyed runs by their overrides only: its runs cannot be resumed).
+  A schema-2 file made before a metric existed gets its column on opening (``ALTER
+  TABLE``), NULL in the rows already stored: e.g. ``hit_seen`` is NULL ("not measured")
+  in a collided run stored before the collision-cause metrics, 0 or 1 in one stored after.
 
 The file is in WAL mode with ``synchronous = NORMAL``: each row is its own transaction,
 committed by the parent process as its run completes, so a batch killed at any moment
@@ -46,7 +49,8 @@ SCHEMA_VERSION = 2
 (1 by the suite's overrides only)."""
 
 #: SQL type of each metric column (others: REAL).
-_METRIC_SQL = {"success": "INTEGER", "collided": "INTEGER", "escapes": "INTEGER"}
+_METRIC_SQL = {"success": "INTEGER", "collided": "INTEGER", "escapes": "INTEGER",
+               "hit_seen": "INTEGER"}
 _BOOL_METRICS = ("success", "collided")
 
 _KEY = ("suite", "scenario_hash", "controller", "config_hash", "seed")
