@@ -31,6 +31,7 @@ LAYERS: dict[str, int] = {
     "io": 0,
     "control": 1,
     "presets": 1,  # the named parameter sets of apfnav.control, re-exported at the top
+    "vehicle_io": 1,  # the vehicle adapters of apfnav.control, re-exported at the top
     "baselines": 2,
     "sim": 3,
     "scenarios": 4,

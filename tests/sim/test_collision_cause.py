@@ -224,3 +224,19 @@ def test_classify_collision():
         classify_collision(5.0, -1.0)
     with pytest.raises(InputError, match="first_seen_m"):
         classify_collision(-1.0, 5.0)
+
+
+def test_a_collision_is_classified_against_the_vehicles_avoidance_distance():
+    """The plain potential on a pillar world sees the pillar it hits from farther than the
+    AUV needs to turn away from a wall (control failure); the avoidance distance comes
+    from the vehicle's identified profile (about 23.8 m for the REMUS class)."""
+    import apfnav
+    from apfnav.scenarios.generators import generate
+
+    world = generate("pillar_field", seed=2000028, density=0.0015, free_radius=21.0)
+    m = apfnav.simulate(world, "plain").metrics
+    assert m["collided"] and m["hit_seen"] == 1
+    assert 20.0 < m["avoidance_distance_m"] < 30.0
+    assert m["control_failure"] == int(m["hit_first_seen_m"] >= m["avoidance_distance_m"])
+    arrived = apfnav.simulate("vertical-3d", "potential").metrics
+    assert arrived["avoidance_distance_m"] is None and arrived["control_failure"] is None

@@ -91,9 +91,11 @@ from typing import Any
 
 import numpy as np
 
+from apfnav.control.feasibility import feasibility
 from apfnav.control.profiles import SensorProfile, VehicleProfile
-from apfnav.errors import ConfigError, InputError, unknown_names
+from apfnav.errors import ApfnavError, ConfigError, InputError, unknown_names
 from apfnav.io import write_csv
+from apfnav.sim.build import make_vehicle
 from apfnav.sim.checks import finite_number
 from apfnav.sim.sensors import BeamSensor, LidarSensor, OmniSensor
 from apfnav.sim.vehicles import AUV, REMUS100, REMUS100_MSS, PointVehicle, Unicycle
@@ -1195,3 +1197,28 @@ def identify_log(path_or_table: Any, *, hull_radius: float,
     result also holds the check of the Nomoto model and every manoeuvre)."""
     return fit_trials(path_or_table, hull_radius=hull_radius, speed_range=speed_range,
                       can_stop=can_stop, dimension=dimension).profile
+
+
+
+_AVOIDANCE: dict[tuple[str, int], float | None] = {}
+"""Avoidance distance per (vehicle table, dimension): :func:`avoidance_distance`'s cache."""
+
+
+def avoidance_distance(scenario: Any) -> float | None:
+    """The avoidance distance of ``scenario``'s vehicle, m
+    (:attr:`apfnav.control.feasibility.Feasibility.avoidance_distance`, which depends on
+    the vehicle alone): its profile identified by :func:`identify` on a fresh model of the
+    scenario's ``[vehicle]``, cached per vehicle table; None when the trials cannot be
+    flown or fitted (e.g. in a strong current)."""
+    vehicle = scenario.vehicle
+    dump = getattr(vehicle, "model_dump_json", None)
+    key = (dump() if callable(dump) else repr(vehicle), int(scenario.dimension))
+    if key not in _AVOIDANCE:
+        try:
+            profile, _ = identify(make_vehicle(scenario))
+            sensor = (SensorProfile(range=1.0, kind="omni") if key[1] == 2
+                      else SensorProfile.paper_beams(30.0))
+            _AVOIDANCE[key] = feasibility(profile, sensor).avoidance_distance
+        except (ApfnavError, ValueError, FloatingPointError):
+            _AVOIDANCE[key] = None
+    return _AVOIDANCE[key]

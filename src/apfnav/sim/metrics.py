@@ -27,9 +27,12 @@ Collision cause (:func:`first_detection`; None for runs that did not collide, an
   distance from the vehicle to it (to the one nearest the impact point); None if never
   seen.
 - ``hit_first_seen_s`` (s or None): how long before the collision that step was.
-
-:func:`classify_collision` turns ``hit_first_seen_m`` and the vehicle's avoidance
-distance into a cause.
+- ``avoidance_distance_m`` (m or None): the distance this vehicle needs to avoid an
+  obstacle once detected (the feasibility figure of :mod:`apfnav.control.feasibility`,
+  from the vehicle's identified profile, fixed before the run); None if it did not collide.
+- ``control_failure`` (0/1 or None): 1 when the part hit was first seen at or beyond the
+  avoidance distance (:func:`classify_collision` ``"control"``: the vehicle had room to
+  avoid it), 0 when seen later or never (the sensor's limit); None if not measured.
 """
 
 from __future__ import annotations
@@ -56,6 +59,8 @@ METRIC_KEYS = (
     "hit_seen",
     "hit_first_seen_m",
     "hit_first_seen_s",
+    "avoidance_distance_m",
+    "control_failure",
 )
 
 HIT_NEAR_M = 3.0
@@ -178,6 +183,7 @@ def compute_metrics(
     vehicle_radius: float,
     count_escapes: bool = True,
     returns: tuple[np.ndarray, np.ndarray] | None = None,
+    avoidance_distance: float | None = None,
 ) -> dict[str, Any]:
     """All :data:`METRIC_KEYS` for one run.
 
@@ -191,6 +197,10 @@ def compute_metrics(
         returns: (points (H, D), rows (H,)): every sensor return of the run and its row
             (:meth:`~apfnav.sim.trajectory.TrajectoryRecorder.returns`), read only when
             the run collided; None: the collision-cause metrics are None (not measured).
+        avoidance_distance: the distance the vehicle needs to avoid an obstacle once
+            detected, m (:func:`apfnav.control.feasibility.feasibility`), fixed before
+            the run; with it a collision whose part hit was seen is classified
+            (``control_failure``, :func:`classify_collision`).
     """
     pos = trajectory.position
     if len(trajectory) == 0:
@@ -208,6 +218,10 @@ def compute_metrics(
     if first_hit is not None and returns is not None:
         cause = first_detection(surface_point(world, pos[first_hit]), first_hit, trajectory,
                                 returns)
+    failure = None
+    if first_hit is not None and avoidance_distance is not None and cause["hit_seen"] is not None:
+        failure = int(classify_collision(cause["hit_first_seen_m"], avoidance_distance)
+                      == "control")
     return {
         "success": bool(success),
         "collided": first_hit is not None,
@@ -217,4 +231,7 @@ def compute_metrics(
         "min_clearance_m": min_clear if np.isfinite(min_clear) else None,
         "escapes": int(trajectory.escapes[-1]) if count_escapes else None,
         **cause,
+        "avoidance_distance_m": (float(avoidance_distance) if first_hit is not None
+                                 and avoidance_distance is not None else None),
+        "control_failure": failure,
     }

@@ -22,6 +22,7 @@ from apfnav.errors import ConfigError, InputError
 from apfnav.sim import controllers as _registry
 from apfnav.sim import sensors
 from apfnav.sim.build import make_vehicle, vehicle_hints
+from apfnav.sim.identify import avoidance_distance
 from apfnav.sim.metrics import compute_metrics
 from apfnav.sim.trajectory import Trajectory, TrajectoryRecorder
 
@@ -209,10 +210,12 @@ def simulate(
         travelled += math.sqrt(float(step @ step))
 
     traj = rec.freeze(scenario.dimension)
+    collided = outcome == "collided"
     metrics = compute_metrics(
         traj, world, goal, goal_radius=scenario.goal.radius, vehicle_radius=radius,
         count_escapes=count_escapes,
-        returns=rec.returns(dim) if outcome == "collided" else None,
+        returns=rec.returns(dim) if collided else None,
+        avoidance_distance=avoidance_distance(scenario) if collided else None,
     )
     return SimResult(scenario, name, int(seed), outcome, metrics, traj, world,
                      time.perf_counter() - wall0)

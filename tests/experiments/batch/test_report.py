@@ -313,8 +313,10 @@ def test_collision_table(tmp_path):
     path = tmp_path / "hits.sqlite"
 
     def hit(seen_m, seen_s):
+        failure = None if seen_m is None else int(seen_m >= 24.0)
         return {**_m(False, collided=True), "hit_seen": 0 if seen_m is None else 1,
-                "hit_first_seen_m": seen_m, "hit_first_seen_s": seen_s}
+                "hit_first_seen_m": seen_m, "hit_first_seen_s": seen_s,
+                "avoidance_distance_m": 24.0, "control_failure": failure}
 
     with ResultStore(path) as store:
         for i, (m, s) in enumerate([(30.0, 20.0), (10.0, 6.0), (20.0, 12.0), (None, None)]):
@@ -330,14 +332,16 @@ def test_collision_table(tmp_path):
     assert (p.collisions, p.seen, p.never_seen, p.not_measured) == (5, 3, 1, 1)
     assert p.seen_m_median == 20.0 and (p.seen_m_min, p.seen_m_max) == (10.0, 30.0)
     assert p.seen_s_median == 12.0
+    assert p.control_failures == 1 and p.avoidance_m == 24.0  # only the one seen at 30 m
     t = stats["t", "potential"]
     assert (t.collisions, t.seen, t.never_seen) == (1, 0, 1) and math.isnan(t.seen_m_median)
     table = collision_table(collision_summary(rows))
     lines = table.strip().splitlines()
-    assert lines[0].startswith("| Suite | Controller | Collisions | Seen | Never seen")
+    assert lines[0].startswith("| Suite | Controller | Collisions | Control failures | Seen "
+                               "| Never seen")
     assert all(line.count("|") == lines[0].count("|") for line in lines)
-    assert "| s | plain | 5 | 3 | 1 | 1 | 20.0 | 10.0–30.0 | 12.0 |" in lines
-    assert "| t | potential | 1 | 0 | 1 | 0 | — | — | — |" in lines
+    assert "| s | plain | 5 | 1 | 3 | 1 | 1 | 24.0 | 20.0 | 10.0–30.0 | 12.0 |" in lines
+    assert "| t | potential | 1 | 0 | 0 | 1 | 0 | 24.0 | — | — | — |" in lines
     assert collision_table([]) == ""
     md = write_report(path, tmp_path / "rep", figures=False, exports=False).markdown
     assert "## Collisions by first detection of the part hit" in md and table in md

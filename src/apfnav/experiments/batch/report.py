@@ -387,6 +387,11 @@ class CollisionStats:
     seen_m_max: float
     seen_s_median: float
     first_seen_m: tuple[float, ...] = field(default=(), repr=False)
+    control_failures: int = 0
+    """Collisions whose part hit was first seen at or beyond the vehicle's avoidance
+    distance (``control_failure`` = 1): the vehicle had room to avoid it."""
+    avoidance_m: float = math.nan
+    """Median avoidance distance of the collided runs, m (NaN: not measured)."""
 
 
 def collision_summary(rows: Sequence[dict[str, Any]]) -> list[CollisionStats]:
@@ -410,13 +415,17 @@ def collision_summary(rows: Sequence[dict[str, Any]]) -> list[CollisionStats]:
             seen_m_median=_median(dist), seen_m_min=min(dist, default=math.nan),
             seen_m_max=max(dist, default=math.nan), seen_s_median=_median(secs),
             first_seen_m=tuple(dist),
+            control_failures=sum(r.get("control_failure") == 1 for r in rs),
+            avoidance_m=_median([float(r["avoidance_distance_m"]) for r in rs
+                                 if r.get("avoidance_distance_m") is not None]),
         ))
     return out
 
 
 _COLLISION_HEADER = (
-    "| Suite | Controller | Collisions | Seen | Never seen | Not measured "
-    "| First seen median (m) | First seen min–max (m) | Seen before impact median (s) |"
+    "| Suite | Controller | Collisions | Control failures | Seen | Never seen | Not measured "
+    "| Avoidance distance (m) | First seen median (m) | First seen min–max (m) "
+    "| Seen before impact median (s) |"
 )
 
 
@@ -429,8 +438,9 @@ def collision_table(stats: Sequence[CollisionStats]) -> str:
     for s in stats:
         span = "—" if math.isnan(s.seen_m_min) else f"{s.seen_m_min:.1f}–{s.seen_m_max:.1f}"
         lines.append(
-            f"| {s.suite} | {s.label} | {s.collisions} | {s.seen} | {s.never_seen} "
-            f"| {s.not_measured} | {_f(s.seen_m_median)} | {span} | {_f(s.seen_s_median)} |"
+            f"| {s.suite} | {s.label} | {s.collisions} | {s.control_failures} | {s.seen} "
+            f"| {s.never_seen} | {s.not_measured} | {_f(s.avoidance_m)} "
+            f"| {_f(s.seen_m_median)} | {span} | {_f(s.seen_s_median)} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -441,6 +451,11 @@ The part of the obstacle hit: the sensor returns within {near:g} m of the impact
 fell there before the impact; "First seen": the distance from the vehicle to it at the
 first control step it did, and how long before the impact that was. "Never seen": no
 return ever fell there. "Not measured": stored before these metrics existed.
+"Avoidance distance": what this vehicle needs to turn away from a wall across its track
+once it sees it (lag run, a quarter turn, the hull; from its profile identified in the
+simulator before the run, `apfnav.control.feasibility`). "Control failures": collisions
+whose part hit was first seen at or beyond it: the vehicle had room to avoid it. The
+others were seen too late or never: the sensor's limit.
 """
 
 
