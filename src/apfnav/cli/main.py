@@ -37,11 +37,11 @@ from apfnav.cli.common import (
     finish_out_dir,
     run_command,
 )
+from apfnav.sim.metrics import METRIC_KEYS
 
 __all__ = ["app", "main"]
 
-JSON_KEYS = ("scenario", "controller", "seed", "success", "collided", "time_s",
-             "path_length_m", "energy_index", "min_clearance_m", "escapes")
+JSON_KEYS = ("scenario", "controller", "seed", *METRIC_KEYS)
 """Keys of the object ``apfnav run --json`` prints."""
 
 app = typer.Typer(
