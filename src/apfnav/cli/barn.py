@@ -127,7 +127,7 @@ def barn_report(
 ) -> None:
     """The BARN table beside the published DWA results (barn.md, printed) and the
     failure gallery."""
-    from apfnav.experiments.benchmarks.barn_report import write_barn_report
+    from apfnav.experiments.benchmarks.barn_report import check_barn_labels, write_barn_report
 
     labels = None
     if controllers is not None:
@@ -138,6 +138,7 @@ def barn_report(
         raise fail(ConfigError(f"--workers: expected an integer >= 0, got {workers}"))
     try:
         check_results_file(db)
+        check_barn_labels(db, labels)
         check_out_dir(out)
         rep = write_barn_report(db, out, gallery=gallery, labels=labels, limit=limit,
                                 workers=workers)

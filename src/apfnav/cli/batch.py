@@ -29,7 +29,8 @@ from apfnav.cli.common import (
 )
 from apfnav.errors import ApfnavError
 
-__all__ = ["batch", "fail", "main", "register", "report", "run_standalone", "run_suite"]
+__all__ = ["batch", "check_report_inputs", "fail", "main", "register", "report", "run_standalone",
+           "run_suite"]
 
 
 def fail(exc: BaseException) -> typer.Exit:
@@ -122,6 +123,7 @@ def report(
 
     try:
         check_results_file(db)
+        check_report_inputs(db, reference)
         check_out_dir(out)
         rep = write_report(db, out, reference=reference)
     except (ApfnavError, OSError) as exc:
@@ -132,6 +134,27 @@ def report(
     manifest = finish_out_dir(out, rep.files, "apfnav report",
                               {"db": db, "reference": reference})
     typer.echo(f"wrote {len(rep.files)} files to {out} (listed in {manifest.name})", err=True)
+
+
+def check_report_inputs(db: Path, reference: str | None) -> None:
+    """What :func:`~apfnav.experiments.batch.report.write_report` would reject after
+    creating the output directory (``--reference`` naming no stored controller), checked
+    before it is created, so a mistyped option leaves nothing behind (a results file with
+    no runs is reported by ``write_report``, after the ``--out`` checks).
+
+    Raises:
+        ReportError: as ``write_report``.
+    """
+    from apfnav.experiments.batch.report import ReportError
+    from apfnav.experiments.batch.store import ResultStore
+
+    with ResultStore(db, create=False) as store:
+        labels = {str(label) for (label,) in store.execute("SELECT DISTINCT label FROM runs")}
+    if labels and reference is not None and reference not in labels:
+        raise ReportError(
+            f"--reference: no controller labelled {reference!r} in the results "
+            f"(have: {', '.join(sorted(labels))})"
+        )
 
 
 def register(app: typer.Typer) -> None:

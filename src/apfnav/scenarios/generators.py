@@ -61,6 +61,7 @@ import numpy as np
 
 from apfnav.control.presets import preset_difference
 from apfnav.errors import ConfigError
+from apfnav.scenarios import bounds as lim
 from apfnav.scenarios.loader import load_scenario
 from apfnav.scenarios.schema import Scenario
 
@@ -231,7 +232,8 @@ class Param:
     """One generator parameter: default, type, range and a one-line help text.
 
     ``kind`` is ``float`` (an int is accepted), ``int`` or ``str`` (one of ``choices``);
-    ``lo`` / ``hi`` are inclusive bounds unless ``lo_open`` / ``hi_open``.
+    ``lo`` / ``hi`` are inclusive bounds unless ``lo_open`` / ``hi_open``; a bound not
+    given is :data:`~apfnav.scenarios.bounds.MAX_GENERATOR_VALUE` (``-`` that below).
     """
 
     default: Any
@@ -262,6 +264,10 @@ class Param:
             return f"must be {'>' if self.lo_open else '>='} {self.lo:g}, got {value!r}"
         if self.hi is not None and (value >= self.hi if self.hi_open else value > self.hi):
             return f"must be {'<' if self.hi_open else '<='} {self.hi:g}, got {value!r}"
+        cap = lim.MAX_GENERATOR_VALUE
+        if self.hi is None and value > cap or self.lo is None and value < -cap:
+            return (f"must be {lim.range_text(self.lo if self.lo is not None else -cap, cap)} "
+                    f"(the limit of generator parameters), got {value!r}")
         return None
 
 
@@ -318,6 +324,34 @@ _COMMON_2D: dict[str, Param] = {
     "max_duration": _positive(150.0, "cap of the run duration, s"),
     "noise_std": _nonneg(0.0, "sensor range noise standard deviation, m"),
 }
+
+
+def _size_problems(gen: Generator, p: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """The world a generator would build is too big: more than
+    :data:`~apfnav.scenarios.bounds.MAX_GENERATED_OBSTACLES` obstacles, or a heightfield
+    of more than :data:`~apfnav.scenarios.bounds.MAX_HEIGHTFIELD_POINTS` grid points."""
+    out: list[tuple[str, str]] = []
+    if "density" in p and "width" in p:
+        n = p["density"] * p["distance"] * 2 * p["width"]
+        if n > lim.MAX_GENERATED_OBSTACLES:
+            out.append(("density", f"density * distance * 2 * width gives {n:.3g} obstacles, "
+                                   f"at most {lim.MAX_GENERATED_OBSTACLES} are allowed"))
+    if "spacing" in p:
+        half = p.get("width", 0.0)
+        if gen.name == "seabed_canyon":
+            half = p["amplitude_max"] + p["canyon_width"] / 2 + p["wall_width"] + 10.0
+        s = p["spacing"]
+        points = ((p["distance"] + 2 * _PAD_3D + 3 * s) / s + 1) * (
+            2 * (half + _PAD_3D + s) / s + 3)
+        if points > lim.MAX_HEIGHTFIELD_POINTS:
+            out.append(("spacing", f"the seabed grid would have {points:.3g} points, at most "
+                                   f"{lim.MAX_HEIGHTFIELD_POINTS} are allowed; raise spacing"))
+    return out
+
+
+def _route_cells(plan: _Plan, dimension: int) -> float:
+    cell = _CELL_2D if dimension == 2 else _CELL_3D
+    return float(np.prod(np.maximum(plan.hi - plan.lo, cell) / cell + 1))
 
 
 def _range_problem(p: Mapping[str, Any], low: str, high: str) -> list[tuple[str, str]]:
@@ -397,6 +431,8 @@ class Generator:
             checks.append(self._cross)
         for check in checks:
             out += check(full)
+        if not out:
+            out += _size_problems(self, full)
         return out
 
     def resolve_defaults(self, params: Mapping[str, Any]) -> dict[str, Any]:
@@ -429,6 +465,11 @@ class Generator:
         for attempt in range(MAX_ATTEMPTS):
             rng = np.random.default_rng(seed if attempt == 0 else [seed, attempt])
             plan = self._build(rng, p)
+            cells = _route_cells(plan, self.dimension)
+            if cells > lim.MAX_ROUTE_CELLS:
+                raise ConfigError(
+                    f"{self.name}: the route check would need {cells:.3g} grid cells, at most "
+                    f"{lim.MAX_ROUTE_CELLS:g}; shorten distance or narrow the world")
             data = _assemble(self, seed, p, base, plan.obstacles, start, goal, speed)
             scenario = Scenario.from_dict(data, f"generator {self.name}(seed={seed})")
             world = scenario.build_world()

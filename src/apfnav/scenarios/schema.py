@@ -33,6 +33,8 @@ from apfnav.baselines.sequential import SequentialConfig
 from apfnav.control.config import ControllerConfig
 from apfnav.control.presets import expand as expand_preset
 from apfnav.errors import ConfigError, ScenarioError
+from apfnav.scenarios import bounds as lim
+from apfnav.scenarios.bounds import between
 from apfnav.scenarios.common import (
     PROBLEMS,
     BaseModel,
@@ -133,6 +135,38 @@ Vec = Annotated[tuple[float, ...], BeforeValidator(_as_tuple)]
 #: An array of arrays of numbers.
 VecList = Annotated[tuple[Vec, ...], BeforeValidator(_as_tuple)]
 
+# bounded numbers (the limits: apfnav.scenarios.bounds, docs/scenario-format.md "Limits")
+_COORD_NOTE = "the limit of coordinates"
+#: A coordinate, m.
+Coord = Annotated[float, between(-lim.MAX_COORD, lim.MAX_COORD, unit="m", what=_COORD_NOTE)]
+#: A length (radius, edge, spacing), m.
+Length = Annotated[float, between(lim.MIN_LENGTH, lim.MAX_LENGTH, unit="m",
+                                  what="the limit of lengths")]
+#: An angle about the vertical, deg.
+Angle = Annotated[float, between(-lim.MAX_ANGLE_DEG, lim.MAX_ANGLE_DEG, unit="deg")]
+#: An array of coordinates (length checked by the model that uses it).
+Coords = Annotated[tuple[Coord, ...], BeforeValidator(_as_tuple)]
+#: An array of edge lengths (each > 0: checked by the model that uses it).
+Lengths = Annotated[
+    tuple[Annotated[float, between(None, lim.MAX_LENGTH, unit="m", what="the limit of lengths")],
+          ...],
+    BeforeValidator(_as_tuple),
+]
+#: An array of polygon vertices [[x, y], ...].
+Vertices = Annotated[tuple[Coords, ...], BeforeValidator(_as_tuple),
+                     Field(max_length=lim.MAX_VERTICES)]
+#: The rows of a heightfield.
+Heights = Annotated[
+    tuple[Annotated[tuple[Coord, ...], BeforeValidator(_as_tuple),
+                    Field(max_length=lim.MAX_HEIGHTFIELD_POINTS)], ...],
+    BeforeValidator(_as_tuple), Field(max_length=lim.MAX_HEIGHTFIELD_POINTS),
+]
+#: A water current vector, m/s.
+Current = Annotated[
+    tuple[Annotated[float, between(-lim.MAX_SPEED, lim.MAX_SPEED, unit="m/s")], ...],
+    BeforeValidator(_as_tuple),
+]
+
 
 def _fmt(x: float) -> str:
     return f"{x:g}"
@@ -213,8 +247,8 @@ class _Model(BaseModel):
 class StartSpec(_Model):
     """``[start]``: where the vehicle starts."""
 
-    position: Vec = Field(description="start position [x, y] or [x, y, z], m, z up")
-    heading_deg: float = Field(0.0, description="initial heading, deg, from +x towards +y")
+    position: Coords = Field(description="start position [x, y] or [x, y, z], m, z up")
+    heading_deg: Angle = Field(0.0, description="initial heading, deg, from +x towards +y")
 
     @property
     def heading(self) -> float:
@@ -225,8 +259,9 @@ class StartSpec(_Model):
 class GoalSpec(_Model):
     """``[goal]``: the destination."""
 
-    position: Vec = Field(description="goal position [x, y] or [x, y, z], m, z up")
-    radius: float = Field(1.0, gt=0, description="the goal is reached within this distance, m, > 0")
+    position: Coords = Field(description="goal position [x, y] or [x, y, z], m, z up")
+    radius: Length = Field(
+        1.0, gt=0, description="the goal is reached within this distance, m, > 0")
 
 
 class VehicleSpec(_Model):
@@ -235,9 +270,11 @@ class VehicleSpec(_Model):
     model: Literal["auv", "point", "unicycle"] = Field(
         description='"auv" (3D), "point" (2D or 3D) or "unicycle" (2D)'
     )
-    speed: float = Field(gt=0, description="cruise speed, m/s, > 0")
-    radius: float = Field(0.5, gt=0, description="collision radius, m, > 0")
-    current: Vec | None = Field(
+    speed: Annotated[float, between(lim.MIN_SPEED, lim.MAX_SPEED, unit="m/s")] = Field(
+        gt=0, description="cruise speed, m/s, > 0")
+    radius: Annotated[float, between(lim.MIN_LENGTH, lim.MAX_VEHICLE_RADIUS, unit="m")] = Field(
+        0.5, gt=0, description="collision radius, m, > 0")
+    current: Current | None = Field(
         None, description="water current [x, y, z], m/s (auv only); default still water"
     )
     fin_max_deg: float | None = Field(
@@ -296,16 +333,17 @@ class VehicleSpec(_Model):
 class BeamSpec(_Model):
     """``[[sensor.beams]]``: one beam of a ``beams`` sensor."""
 
-    azimuth_deg: float = Field(
+    azimuth_deg: Angle = Field(
         ge=-360, le=360, description="beam azimuth, deg, from the bow towards port (left)"
     )
-    elevation_deg: float = Field(
+    elevation_deg: Annotated[float, between(-90, 90, unit="deg")] = Field(
         0.0, ge=-90, le=90, description="beam elevation, deg, positive up, in [-90, 90]"
     )
-    cone_width_deg: float = Field(
+    cone_width_deg: Annotated[float, between(0, 180, unit="deg")] = Field(
         0.0, ge=0, lt=180, description="full cone width, deg, in [0, 180); 0 = a single ray"
     )
-    rays: int = Field(1, ge=1, description="rays spread over the cone, >= 1")
+    rays: Annotated[int, between(1, lim.MAX_RAYS)] = Field(
+        1, ge=1, description="rays spread over the cone, >= 1")
 
     @property
     def azimuth(self) -> float:
@@ -337,19 +375,23 @@ class SensorSpec(_Model):
     model: Literal["beams", "omni", "lidar"] = Field(
         description='"beams" (3D), "omni" (2D or 3D) or "lidar" (2D)'
     )
-    range: float = Field(gt=0, description="maximum detection range, m, > 0")
-    rays: int = Field(64, ge=1, description="number of rays (omni / lidar only), >= 1")
-    noise_std: float = Field(0.0, ge=0, description="range noise standard deviation, m, >= 0")
-    dropout: float = Field(
+    range: Annotated[float, between(lim.MIN_LENGTH, lim.MAX_SENSOR_RANGE, unit="m")] = Field(
+        gt=0, description="maximum detection range, m, > 0")
+    rays: Annotated[int, between(1, lim.MAX_RAYS)] = Field(
+        64, ge=1, description="number of rays (omni / lidar only), >= 1")
+    noise_std: Annotated[float, between(0, lim.MAX_SENSOR_RANGE, unit="m")] = Field(
+        0.0, ge=0, description="range noise standard deviation, m, >= 0")
+    dropout: Annotated[float, between(0, 1)] = Field(
         0.0, ge=0, le=1, description="probability a ray returns nothing, in [0, 1]"
     )
-    false_rate: float = Field(
+    false_rate: Annotated[float, between(0, 1)] = Field(
         0.0, ge=0, le=1, description="probability a ray returns a false echo, in [0, 1]"
     )
-    fov_deg: float = Field(
+    fov_deg: Annotated[float, between(0, 360, open_low=True, unit="deg")] = Field(
         270.0, gt=0, le=360, description="field of view, deg, in (0, 360] (lidar only)"
     )
-    beams: Annotated[tuple[BeamSpec, ...], BeforeValidator(_as_tuple)] = Field(
+    beams: Annotated[tuple[BeamSpec, ...], BeforeValidator(_as_tuple),
+                     Field(max_length=lim.MAX_BEAMS)] = Field(
         DEFAULT_BEAMS,
         description="beams of a beams sensor (beams only); default: the paper's three",
     )
@@ -374,6 +416,11 @@ class SensorSpec(_Model):
             problems.append(("beams", f"only a beams sensor takes beams, not {self.model!r}"))
         if not self.beams:
             problems.append(("beams", "needs at least one beam"))
+        total = sum(b.rays for b in self.beams) if self.model == "beams" else self.rays
+        if total > lim.MAX_TOTAL_RAYS:
+            problems.append(("beams" if self.model == "beams" else "rays",
+                             f"the sensor has {total} rays, at most {lim.MAX_TOTAL_RAYS} are "
+                             f"allowed (all beams together)"))
         raise_problems(problems)
         return self
 
@@ -414,8 +461,8 @@ class SphereSpec(_Obstacle):
     """``type = "sphere"`` (3D)."""
 
     type: Literal["sphere"]
-    center: Vec = Field(description="centre [x, y, z], m")
-    radius: float = Field(gt=0, description="radius, m, > 0")
+    center: Coords = Field(description="centre [x, y, z], m")
+    radius: Length = Field(gt=0, description="radius, m, > 0")
 
     def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
@@ -430,8 +477,8 @@ class BoxSpec(_Obstacle):
     """``type = "box"`` (3D, axis-aligned)."""
 
     type: Literal["box"]
-    min: Vec = Field(description="minimum corner [x, y, z], m")
-    max: Vec = Field(description="maximum corner [x, y, z], m, > min on every axis")
+    min: Coords = Field(description="minimum corner [x, y, z], m")
+    max: Coords = Field(description="maximum corner [x, y, z], m, > min on every axis")
 
     def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
@@ -453,9 +500,9 @@ class OBoxSpec(_Obstacle):
     """``type = "obox"`` (3D, a box turned about the vertical axis)."""
 
     type: Literal["obox"]
-    center: Vec = Field(description="centre [x, y, z], m")
-    size: Vec = Field(description="full edge lengths [lx, ly, lz], m, each > 0")
-    yaw_deg: float = Field(0.0, description="rotation about +z, deg, from +x towards +y")
+    center: Coords = Field(description="centre [x, y, z], m")
+    size: Lengths = Field(description="full edge lengths [lx, ly, lz], m, each > 0")
+    yaw_deg: Angle = Field(0.0, description="rotation about +z, deg, from +x towards +y")
 
     def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
@@ -464,6 +511,9 @@ class OBoxSpec(_Obstacle):
             for i, s in enumerate(self.size):
                 if not s > 0:
                     problems.append((f"size[{i}]", f"must be > 0, got {_fmt(s)}"))
+                elif s < lim.MIN_LENGTH:
+                    problems.append((f"size[{i}]", f"must be >= {lim.MIN_LENGTH:g} m (the limit "
+                                                   f"of lengths), got {_fmt(s)}"))
         return problems
 
     @property
@@ -484,10 +534,10 @@ class CylinderSpec(_Obstacle):
     """``type = "cylinder"`` (3D, vertical axis)."""
 
     type: Literal["cylinder"]
-    center: Vec = Field(description="axis position [x, y], m")
-    radius: float = Field(gt=0, description="radius, m, > 0")
-    z_min: float = Field(description="bottom, m")
-    z_max: float = Field(description="top, m, > z_min")
+    center: Coords = Field(description="axis position [x, y], m")
+    radius: Length = Field(gt=0, description="radius, m, > 0")
+    z_min: Coord = Field(description="bottom, m")
+    z_max: Coord = Field(description="top, m, > z_min")
 
     def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
@@ -503,9 +553,10 @@ class PrismSpec(_Obstacle):
     """``type = "prism"`` (3D, a vertical extrusion of a simple polygon)."""
 
     type: Literal["prism"]
-    vertices: VecList = Field(description="footprint [[x, y], ...], m, >= 3, not self-crossing")
-    z_min: float = Field(description="bottom, m")
-    z_max: float = Field(description="top, m, > z_min")
+    vertices: Vertices = Field(
+        description="footprint [[x, y], ...], m, >= 3, not self-crossing")
+    z_min: Coord = Field(description="bottom, m")
+    z_max: Coord = Field(description="top, m, > z_min")
 
     def geometry_problems(self) -> list[Problem]:
         problems = _polygon_problems(self.vertices, "vertices")
@@ -520,9 +571,9 @@ class HeightfieldSpec(_Obstacle):
     """``type = "heightfield"`` (3D, a seabed: everything below the surface is solid)."""
 
     type: Literal["heightfield"]
-    origin: Vec = Field(description="position [x, y] of heights[0][0], m")
-    spacing: float = Field(gt=0, description="grid spacing in x and y, m, > 0")
-    heights: VecList = Field(
+    origin: Coords = Field(description="position [x, y] of heights[0][0], m")
+    spacing: Length = Field(gt=0, description="grid spacing in x and y, m, > 0")
+    heights: Heights = Field(
         description="heights[i][j] = z at (origin_x + i*spacing, origin_y + j*spacing), m; "
         "rectangular, at least 2 x 2"
     )
@@ -536,6 +587,9 @@ class HeightfieldSpec(_Obstacle):
             problems.append(("heights[0]", f"needs at least 2 values, got {len(self.heights[0])}"))
         else:
             n = len(self.heights[0])
+            if n * len(self.heights) > lim.MAX_HEIGHTFIELD_POINTS:
+                problems.append(("heights", f"{len(self.heights)} x {n} grid points, at most "
+                                            f"{lim.MAX_HEIGHTFIELD_POINTS} are allowed"))
             for i, row in enumerate(self.heights):
                 if len(row) != n:
                     problems.append(
@@ -564,8 +618,9 @@ class PointSpec(_Obstacle):
     DIMENSIONS: ClassVar[frozenset[int]] = frozenset({2, 3})
 
     type: Literal["point"]
-    position: Vec = Field(description="position [x, y] or [x, y, z] (the scenario's dimension), m")
-    radius: float = Field(0.1, gt=0, description="radius, m, > 0")
+    position: Coords = Field(
+        description="position [x, y] or [x, y, z] (the scenario's dimension), m")
+    radius: Length = Field(0.1, gt=0, description="radius, m, > 0")
 
     def build(self):
         return Point(np.array(self.position, dtype=float), radius=self.radius)
@@ -577,8 +632,8 @@ class CircleSpec(_Obstacle):
     DIMENSIONS: ClassVar[frozenset[int]] = frozenset({2})
 
     type: Literal["circle"]
-    center: Vec = Field(description="centre [x, y], m")
-    radius: float = Field(gt=0, description="radius, m, > 0")
+    center: Coords = Field(description="centre [x, y], m")
+    radius: Length = Field(gt=0, description="radius, m, > 0")
 
     def geometry_problems(self) -> list[Problem]:
         problems: list[Problem] = []
@@ -595,7 +650,7 @@ class PolygonSpec(_Obstacle):
     DIMENSIONS: ClassVar[frozenset[int]] = frozenset({2})
 
     type: Literal["polygon"]
-    vertices: VecList = Field(description="[[x, y], ...], m, >= 3, not self-crossing")
+    vertices: Vertices = Field(description="[[x, y], ...], m, >= 3, not self-crossing")
 
     def geometry_problems(self) -> list[Problem]:
         return _polygon_problems(self.vertices, "vertices")
@@ -652,16 +707,19 @@ class Scenario(_Model):
     name: str = Field(min_length=1, description="scenario name (one line)")
     description: str = Field("", description="one-line description, shown by `apfnav scenarios`")
     dimension: int = Field(description="2 or 3")
-    dt: float = Field(gt=0, description="dynamics step, s, > 0")
-    duration: float = Field(gt=0, description="timeout, s, >= dt")
-    controller_rate: float = Field(
+    dt: Annotated[float, between(lim.MIN_DT, lim.MAX_DT, unit="s")] = Field(
+        gt=0, description="dynamics step, s, > 0")
+    duration: Annotated[float, between(0, lim.MAX_DURATION, open_low=True, unit="s")] = Field(
+        gt=0, description="timeout, s, >= dt")
+    controller_rate: Annotated[float, between(lim.MIN_CONTROLLER_RATE, None, unit="Hz")] = Field(
         10.0, gt=0, description="controller update rate, Hz, > 0, with 1/controller_rate >= dt"
     )
     start: StartSpec = Field(description="[start] table")
     goal: GoalSpec = Field(description="[goal] table")
     vehicle: VehicleSpec = Field(description="[vehicle] table")
     sensor: SensorSpec = Field(description="[sensor] table")
-    obstacles: Annotated[tuple[ObstacleSpec, ...], BeforeValidator(_as_tuple)] = Field(
+    obstacles: Annotated[tuple[ObstacleSpec, ...], BeforeValidator(_as_tuple),
+                         Field(max_length=lim.MAX_OBSTACLES)] = Field(
         (), description="[[obstacles]] tables"
     )
     controller: Overrides = Field(
@@ -708,6 +766,14 @@ class Scenario(_Model):
                     f"duration ({_fmt(self.duration)} s) must be >= dt ({_fmt(self.dt)} s)",
                 )
             )
+        elif self.duration / self.dt > lim.MAX_STEPS:
+            problems.append(
+                (
+                    "duration",
+                    f"duration / dt ({_fmt(self.duration / self.dt)} steps) must be <= "
+                    f"{lim.MAX_STEPS} steps (the limit of a run; raise dt or shorten duration)",
+                )
+            )
         if 1.0 / self.controller_rate < self.dt * (1 - 1e-9):
             problems.append(
                 (
@@ -748,8 +814,10 @@ class Scenario(_Model):
                         f"of the goal (distance {_fmt(gap)} m)",
                     )
                 )
-        problems += _override_problems("controller", self.controller)
-        problems += _override_problems("sequential", self.sequential)
+        for section in ("controller", "sequential"):
+            table = getattr(self, section)
+            wild = [(f"{section}.{k}", m) for k, m in lim.magnitude_problems(table)]
+            problems += wild or _override_problems(section, table)
         if geometry_ok and self.obstacles:
             problems += self._clearance_problems()
         raise_problems(problems)

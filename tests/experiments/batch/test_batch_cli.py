@@ -64,6 +64,21 @@ def test_batch_then_report(app, tmp_path):
     assert (out / "report.md").is_file() and (out / "runs.parquet").is_file()
     res = runner.invoke(app, ["report", str(db), "--out", str(out), "--reference", "nope"])
     assert "--reference" in _one_error_line(res)
+    fresh = tmp_path / "never-made"
+    res = runner.invoke(app, ["report", str(db), "--out", str(fresh), "--reference", "nope"])
+    assert "--reference" in _one_error_line(res)
+    assert not fresh.exists()  # the bad option is caught before the directory is made
+
+
+def test_a_scenario_file_given_as_a_suite_gets_one_line_saying_so(app, tmp_path):
+    from apfnav.scenarios.loader import builtin_path
+
+    scenario = tmp_path / "seamount.toml"
+    scenario.write_text(builtin_path("vertical-3d").read_text())
+    res = CliRunner().invoke(app, ["batch", str(scenario), "--db", str(tmp_path / "r.sqlite")])
+    line = _one_error_line(res)
+    assert "scenario file" in line and "[[scenarios]]" in line and str(scenario) in line
+    assert not (tmp_path / "r.sqlite").exists()
 
 
 @pytest.mark.parametrize(

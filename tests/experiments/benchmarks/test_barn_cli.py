@@ -140,7 +140,7 @@ def test_barn_report_unknown_gallery_label_is_an_error(app, db, tmp_path):
                                                     "--controllers", "potentail"]))
     assert line.startswith("error: --controllers: ") and "'potentail'" in line
     assert "have: potential, potential-clutter" in line
-    assert not (out / "barn.md").exists()
+    assert not out.exists()  # the bad option is caught before the directory is made
 
 
 def test_barn_report_checks_labels_before_building_the_tables(db, tmp_path, monkeypatch):

@@ -51,6 +51,7 @@ __all__ = [
     "BarnReportError",
     "barn_markdown",
     "barn_rows",
+    "check_barn_labels",
     "barn_section",
     "barn_table",
     "reference_stats",
@@ -246,6 +247,22 @@ def _check_labels(labels: Sequence[str], brows: Sequence[dict[str, Any]],
         got = ", ".join(map(repr, unknown)) if unknown else "none"
         raise BarnReportError(f"--controllers: expected labels of BARN runs in {db} "
                               f"(have: {', '.join(have) or 'none'}), got {got}")
+
+
+def check_barn_labels(db: str | os.PathLike[str], labels: Sequence[str] | None) -> None:
+    """The ``labels`` check of :func:`write_barn_report`, for a command to make before it
+    creates the output directory (a mistyped ``--controllers`` leaves nothing behind).
+
+    Raises:
+        StoreError: ``db`` is missing or not a results file. BarnReportError: ``labels``
+        names a label no BARN run has.
+    """
+    if labels is None:
+        return
+    with ResultStore(db, create=False) as store:
+        brows = barn_rows(store.rows())
+    if brows:
+        _check_labels(labels, brows, db)
 
 
 @dataclass

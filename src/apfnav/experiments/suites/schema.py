@@ -37,6 +37,7 @@ from typing import Any
 
 from apfnav.errors import ConfigError, ScenarioError, SuiteError
 from apfnav.experiments.suites.identity import backend, run_identity
+from apfnav.scenarios import bounds as lim
 from apfnav.scenarios import builtin_scenarios, load_scenario
 from apfnav.scenarios.common import (
     PROBLEMS,
@@ -161,17 +162,23 @@ def _seeds_problems(value: Any, path: str) -> list[Problem]:
     if isinstance(value, int):
         if value < 1:
             return [(path, f"a count of seeds must be >= 1, got {value}")]
+        if value > lim.MAX_SEEDS:
+            return [(path, f"a count of seeds must be <= {lim.MAX_SEEDS}, got {value}")]
         return []
     if not isinstance(value, list | tuple):
         return [(path, f"expected an integer count or an array of integers, {got(value)}")]
     if not value:
         return [(path, "needs at least one seed")]
+    if len(value) > lim.MAX_SEEDS:
+        return [(path, f"at most {lim.MAX_SEEDS} seeds are allowed, got {len(value)}")]
     out: list[Problem] = []
     for i, s in enumerate(value):
         if isinstance(s, bool) or not isinstance(s, int):
             out.append((f"{path}[{i}]", f"expected an integer >= 0, {got(s)}"))
         elif s < 0:
             out.append((f"{path}[{i}]", f"expected an integer >= 0, got {s}"))
+        elif s > lim.MAX_SEED:
+            out.append((f"{path}[{i}]", f"expected an integer <= {lim.MAX_SEED}, got {s}"))
     if not out and len(set(value)) != len(value):
         out.append((path, f"seeds must be distinct, got {list(value)}"))
     return out
@@ -196,7 +203,7 @@ class ScenarioEntry(BaseModel):
     file: str | None = Field(None, description="a scenario file, relative to the suite file")
     generator: str | None = Field(None, description="a generator name (see `GENERATORS`)")
     count: int | None = Field(None, ge=1, le=GENERATOR_SEED_STRIDE, description="scenarios")
-    seed: int | None = Field(None, ge=0, description="generator seed of the block")
+    seed: int | None = Field(None, ge=0, le=lim.MAX_SEED, description="generator seed of the block")
     seeds: Any = Field(None, description="seeds of the runs (count or list)")
 
     @model_validator(mode="after")
@@ -265,6 +272,8 @@ class ControllerEntry(_Model):
                                          f"write entry = {self.name!r}"))
             elif self.name not in known:
                 problems.append(("name", unknown_key_text(self.name, list(known), "controller")))
+            elif wild := lim.magnitude_problems(self.overrides):
+                problems += [(f"overrides.{key}", msg) for key, msg in wild]
             else:
                 for key, msg in override_problems(self.name, self.overrides):
                     problems.append((f"overrides.{key}" if key else "overrides", msg))
@@ -277,7 +286,9 @@ class ControllerEntry(_Model):
             except ConfigError as exc:
                 problems.append(("entry", str(exc).removeprefix("controller: ")))
             else:
-                for key, msg in override_problems(self.entry, self.params):
+                wild = lim.magnitude_problems(self.params)
+                problems += [(f"params.{key}", msg) for key, msg in wild]
+                for key, msg in [] if wild else override_problems(self.entry, self.params):
                     problems.append((f"params.{key}" if key else "params", msg))
             if self.overrides:
                 problems.append(("overrides", "'overrides' are for a registered controller; "
@@ -685,8 +696,8 @@ class Suite:
             except _EntryError as exc:  # every entry is tried: all problems at once
                 key = "builtin" if entry.builtin is not None else "file"
                 problems.append((f"{where}.{key}", str(exc)))
-            except ConfigError as exc:
-                problems.append((f"{where}.generator", str(exc)))
+            except (ConfigError, ScenarioError) as exc:
+                problems.append((f"{where}.generator", " | ".join(str(exc).splitlines())))
         if problems:
             raise suite_error(self.source, problems)
         return out
@@ -790,6 +801,8 @@ def parse_suite(text: str, source: str = "<string>", base_dir: str | os.PathLike
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise suite_error(source, [("", f"invalid TOML syntax: {exc}")]) from None
+    if _looks_like_scenario(data):
+        raise suite_error(source, [("", _SCENARIO_FILE)])
     base = Path(base_dir) if base_dir is not None else None
     problems: list[Problem] = []
     try:
@@ -801,6 +814,24 @@ def parse_suite(text: str, source: str = "<string>", base_dir: str | os.PathLike
     if problems:  # all of them, each once, in one error
         raise suite_error(source, list(dict.fromkeys(problems)))
     return Suite(spec, source, base, loaded)
+
+
+_SCENARIO_KEYS = frozenset({"dimension", "start", "goal", "obstacles", "vehicle", "sensor",
+                            "dt", "duration"})
+_SCENARIO_FILE = (
+    "this is a scenario file, not a suite file; a suite file lists scenarios "
+    "([[scenarios]] tables with builtin = NAME, file = PATH or generator = NAME) and "
+    "controllers ([[controllers]] tables with name = NAME); run a scenario file with "
+    "'apfnav run FILE', or list it in a suite as file = 'FILE'"
+)
+
+
+def _looks_like_scenario(data: Any) -> bool:
+    """A scenario file given where a suite file is expected: two or more of a scenario's
+    top-level keys and neither ``scenarios`` nor ``controllers``."""
+    if not isinstance(data, dict) or "scenarios" in data or "controllers" in data:
+        return False
+    return len(_SCENARIO_KEYS & set(data)) >= 2
 
 
 def _builtin_dir():
