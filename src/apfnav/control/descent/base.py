@@ -20,7 +20,7 @@ import numpy as np
 
 from apfnav.control.obstacles import ObstacleTerms
 
-__all__ = ["Descent", "StepGeometry"]
+__all__ = ["Descent", "DescentBase", "StepGeometry"]
 
 
 @dataclass(slots=True)
@@ -73,3 +73,29 @@ class Descent(Protocol):
                stored: int) -> np.ndarray:
         """The final unit command from the normalised ``d``; ``tracking``: in track mode
         after this step's escape logic; ``stored``: coordinates in memory now."""
+
+
+class DescentBase:
+    """Every hook leaves its input as it is (eq. 4); a descent overrides the hooks it
+    acts in."""
+
+    needs_free_way = False
+
+    def reset(self) -> None:
+        """Nothing kept between steps."""
+
+    def begin(self, s: StepGeometry) -> None:
+        """Nothing to prepare."""
+
+    def track(self, v: np.ndarray, s: StepGeometry) -> np.ndarray:
+        """``v`` as it is."""
+        return v
+
+    def escaping(self, v: np.ndarray, s: StepGeometry) -> np.ndarray:
+        """``v`` as it is."""
+        return v
+
+    def refine(self, d: np.ndarray, s: StepGeometry, tracking: bool,
+               stored: int) -> np.ndarray:
+        """``d`` as it is."""
+        return d

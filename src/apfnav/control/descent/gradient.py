@@ -2,33 +2,10 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-from apfnav.control.descent.base import StepGeometry
+from apfnav.control.descent.base import DescentBase
 
 __all__ = ["Gradient"]
 
 
-class Gradient:
+class Gradient(DescentBase):
     """Eq. 4: the commanded direction is the field's (every hook returns its input)."""
-
-    needs_free_way = False
-
-    def reset(self) -> None:
-        """Nothing to forget."""
-
-    def begin(self, s: StepGeometry) -> None:
-        """Nothing to prepare."""
-
-    def track(self, v: np.ndarray, s: StepGeometry) -> np.ndarray:
-        """``v`` as it is."""
-        return v
-
-    def escaping(self, v: np.ndarray, s: StepGeometry) -> np.ndarray:
-        """``v`` as it is."""
-        return v
-
-    def refine(self, d: np.ndarray, s: StepGeometry, tracking: bool,
-               stored: int) -> np.ndarray:
-        """``d`` as it is."""
-        return d

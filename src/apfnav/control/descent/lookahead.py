@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from apfnav.control.config import ResolvedConfig
-from apfnav.control.descent.base import StepGeometry
+from apfnav.control.descent.base import DescentBase, StepGeometry
 from apfnav.control.field import clamped_potential
 from apfnav.control.freeway import corridor_gap
 from apfnav.errors import ConfigError
@@ -31,7 +31,7 @@ from apfnav.errors import ConfigError
 __all__ = ["Lookahead"]
 
 
-class Lookahead:
+class Lookahead(DescentBase):
     """The lookahead descent (module docstring)."""
 
     needs_free_way = True
@@ -90,8 +90,3 @@ class Lookahead:
         if not ok.any():
             return U[int(np.argmax(free))].copy()
         return U[int(np.argmax(np.where(ok, U @ v, -np.inf)))].copy()
-
-    def refine(self, d: np.ndarray, s: StepGeometry, tracking: bool,
-               stored: int) -> np.ndarray:
-        """``d`` as it is."""
-        return d

@@ -53,7 +53,7 @@ import numpy as np
 from apfnav.control import jit
 from apfnav.control.config import ResolvedConfig
 from apfnav.control.deadlock import perpendicular_basis
-from apfnav.control.descent.base import StepGeometry
+from apfnav.control.descent.base import DescentBase, StepGeometry
 from apfnav.control.memory import ObstacleMemory
 from apfnav.control.motion import body_axis
 from apfnav.control.weights import WeightKernel
@@ -345,7 +345,7 @@ def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
 
 
 
-class Reachable:
+class Reachable(DescentBase):
     """The reachable descent (module docstring), as a descent of
     :class:`apfnav.AvoidanceController`.
 
@@ -356,10 +356,8 @@ class Reachable:
     ``reach_horizon + reach_clearance`` counts in eq. 1 with this step's weight; the sensed,
     confirmed ones also in the clearance barrier. With no sensed, confirmed coordinate that
     near, and throughout an escape (Figure 3's direction is commanded as it is), the
-    field's direction is commanded.
+    field's direction is commanded. It acts in :meth:`refine` only.
     """
-
-    needs_free_way = False
 
     def __init__(self, p: ResolvedConfig, destination: np.ndarray, memory: ObstacleMemory,
                  weights: WeightKernel) -> None:
@@ -382,17 +380,6 @@ class Reachable:
         """The last choice (None after an escape or with nothing near)."""
         self.axis_prev: tuple[np.ndarray, np.ndarray] | None = None
         """Position and unit axis of the vehicle at the last scored step."""
-
-    def begin(self, s: StepGeometry) -> None:
-        """Nothing to prepare."""
-
-    def track(self, v: np.ndarray, s: StepGeometry) -> np.ndarray:
-        """``v`` as it is (the descent acts in :meth:`refine`)."""
-        return v
-
-    def escaping(self, v: np.ndarray, s: StepGeometry) -> np.ndarray:
-        """``v`` as it is: Figure 3's direction is commanded as it is."""
-        return v
 
     def refine(self, d: np.ndarray, s: StepGeometry, tracking: bool,
                stored: int) -> np.ndarray:
