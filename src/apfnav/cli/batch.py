@@ -96,6 +96,11 @@ def run_suite(suite: Any, db: Path, *, workers: int | None, dask: str | None,
         f"({rate:.2f} runs/s) -> {db}",
         err=True,
     )
+    if summary.by_others or summary.waited_for:
+        who = ", ".join(f"pid {pid} on {host}" for pid, host in sorted(summary.waited_for.items()))
+        waited = f", claimed by another batch ({who}) and waited for" if who else ""
+        typer.echo(f"{summary.by_others} runs done by another batch on the same file{waited}",
+                   err=True)
     for scenario, label, seed, message in summary.errors[:10]:
         typer.echo(f"failed: {scenario} / {label} / seed {seed}: {message}", err=True)
     if len(summary.errors) > 10:

@@ -503,7 +503,9 @@ def write_report(
         StoreError: ``db`` is missing or not a results file. ReportError: no runs, or an
         unknown ``reference``.
     """
-    with ResultStore(db, create=False) as store:
+    # one read transaction: the runs, columns and errors of one instant, whatever a batch
+    # writing to the file commits meanwhile
+    with ResultStore(db, create=False) as store, store.snapshot():
         rows = store.rows()
         columns = store.columns()
         errors = store.errors()

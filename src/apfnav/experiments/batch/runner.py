@@ -11,7 +11,9 @@ the same whatever executes it. Executors:
   ``workers`` single-threaded worker processes listening on 127.0.0.1 only, without a
   dashboard; any other value is the address of a running scheduler to connect to.
 
-:func:`run_batch` skips the runs already in the store, keeps a bounded number of runs in
+:func:`run_batch` skips the runs already in the store, claims each run in the store just
+before it is started (so concurrent batches on one file share the work: a run claimed by
+another live batch is left to it, and waited for at the end), keeps a bounded number of runs in
 flight, commits each result in the parent as it arrives, records a run that raised in the
 ``errors`` table (and carries on), and shows a progress bar on stderr. Ctrl-C stops the
 workers (the runs in flight are lost, not stored), closes the store (every committed row
@@ -35,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from apfnav.errors import ApfnavError, require
-from apfnav.experiments.batch.store import ResultStore
+from apfnav.experiments.batch.store import Claimant, ClaimRenewer, ResultStore
 from apfnav.experiments.suites import load_suite
 from apfnav.sim import simulate as sim_loop  # the module: its simulate() is looked up per run
 
@@ -52,6 +54,15 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
+
+CLAIM_LEASE_S = 120.0
+"""Lease of a claim, s: renewed every quarter of it while the batch runs (by a thread, so
+a long run keeps its claim); a claim not renewed for this long is taken by another batch
+(on this host a claim whose process is gone is taken at once)."""
+
+CLAIM_POLL_S = (0.2, 5.0)
+"""First and longest interval, s, between the checks of a batch waiting for runs claimed
+by another batch (the interval doubles from the first to the longest)."""
 
 
 class BatchError(ApfnavError, RuntimeError):
@@ -454,6 +465,10 @@ class BatchSummary:
         stale: runs stored under the suite's name that the suite does not produce (other
             worlds, controller settings or seeds: the suite file changed, or an earlier
             apfnav generated different worlds); kept, and counted by ``apfnav report``.
+        by_others: runs not stored at the start that another batch on the same file
+            stored (or recorded as failed) while this one ran: it had claimed them, and
+            this batch left them to it (and waited for them).
+        waited_for: ``pid → host`` of the other batches this one waited for.
     """
 
     suite: str
@@ -465,11 +480,13 @@ class BatchSummary:
     executor: str = ""
     errors: list[tuple[str, str, int, str]] = field(default_factory=list)
     stale: int = 0
+    by_others: int = 0
+    waited_for: dict[int, str] = field(default_factory=dict)
 
     @property
     def remaining(self) -> int:
         """Runs neither stored nor failed (non-zero after an interrupt)."""
-        return self.total - self.skipped - self.completed - self.failed
+        return self.total - self.skipped - self.completed - self.failed - self.by_others
 
 
 def _progress(enabled: bool):
@@ -504,6 +521,56 @@ def _progress(enabled: bool):
         console=Console(stderr=True),
         transient=False,
     )
+
+
+def _claimed_results(ex: Any, store: ResultStore, todo: list, claimant: Claimant,
+                     summary: BatchSummary, bar: Any, task_id: Any,
+                     db: Any) -> Iterator[tuple[Any, dict[str, Any]]]:
+    """``(spec, result)`` of each run of ``todo`` this batch claims and runs.
+
+    The executor pulls the tasks lazily, and each run is claimed just before it is handed
+    over: one stored meanwhile by another batch is counted in ``summary.by_others``, one
+    claimed by another live batch is put aside. When the pass is over, the runs put aside
+    are tried again (polling, :data:`CLAIM_POLL_S`) until each is stored by the other
+    batch or claimed and run by this one (its claim released: the other batch failed it,
+    stopped or died).
+    """
+    pending = list(todo)
+    poll = CLAIM_POLL_S[0]
+    said: set[tuple[int, str]] = set()
+    while pending:
+        started: list[Any] = []
+        busy: list[tuple[Any, tuple[int, str]]] = []
+
+        def feed(specs: list = pending, started: list = started,
+                 busy: list = busy) -> Iterator[tuple[Any, ...]]:
+            for spec in specs:
+                state, other = store.claim(spec, claimant, CLAIM_LEASE_S)
+                if state == "claimed":
+                    started.append(spec)
+                    yield _task(spec)
+                elif state in ("stored", "failed"):
+                    summary.by_others += 1
+                    if bar is not None:
+                        bar.update(task_id, advance=1)
+                else:
+                    busy.append((spec, other))
+
+        for i, result in ex.imap_unordered(run_one, feed()):
+            yield started[i], result
+        pending = [spec for spec, _ in busy]
+        others = sorted({other for _, other in busy})
+        for pid, host in others:
+            summary.waited_for[pid] = host
+        if others and set(others) - said:
+            said |= set(others)
+            log.warning("%s: waiting for %d runs claimed by another batch (%s)", db,
+                        len(pending), ", ".join(f"pid {p} on {h}" for p, h in others))
+        if pending and not started:
+            time.sleep(poll)
+            poll = min(2 * poll, CLAIM_POLL_S[1])
+        elif started:
+            poll = CLAIM_POLL_S[0]
 
 
 def run_batch(
@@ -578,13 +645,15 @@ def _run_batch(
         ex = make_executor(workers, dask) if own else executor
         summary.executor = getattr(ex, "name", type(ex).__name__)
         bar = _progress(progress)
+        claimant = Claimant()
         try:
-            with bar if bar is not None else contextlib.nullcontext():
+            with bar if bar is not None else contextlib.nullcontext(), \
+                    ClaimRenewer(db, claimant, CLAIM_LEASE_S):
                 task_id = None
                 if bar is not None:
                     task_id = bar.add_task(f"{suite.name}", total=len(todo))
-                for i, result in ex.imap_unordered(run_one, [_task(r) for r in todo]):
-                    spec = todo[i]
+                for spec, result in _claimed_results(ex, store, todo, claimant, summary,
+                                                     bar, task_id, db):
                     if result["ok"]:
                         store.add_run(spec, result["outcome"], result["metrics"], result["wall_s"])
                         summary.completed += 1
@@ -615,6 +684,9 @@ def _run_batch(
         else:
             if own:
                 ex.close()
+        finally:  # the runs claimed and not stored (interrupted): free for another batch
+            with contextlib.suppress(ApfnavError):
+                store.release_claims(claimant)
     finally:
         store.close()
         summary.wall_s = time.perf_counter() - t0
