@@ -25,12 +25,23 @@ from numpy.typing import ArrayLike
 
 from apfnav.control.base import Command
 from apfnav.control.inputs import as_detections, as_vector
+from apfnav.control.limits import MAX_DURATION, MAX_LENGTH, MIN_MAGNITUDE
 from apfnav.errors import ConfigError, InputError, unknown_names
 
 __all__ = ["SequentialConfig", "SequentialOperation", "PHASES"]
 
 ANGLE_FIELDS = ("trigger_cone", "turn_angle", "climb_angle")
 """Fields in radians in code, given as ``<name>_deg`` in scenario files."""
+
+_HIGH: dict[str, tuple[float, str]] = {
+    "trigger_range": (MAX_LENGTH, "m"), "trigger_cone": (math.pi, "rad"),
+    "turn_angle": (math.pi, "rad"), "climb_angle": (math.pi / 2, "rad"),
+    "turn_time": (MAX_DURATION, "s"), "up_time": (MAX_DURATION, "s"),
+    "straight_time": (MAX_DURATION, "s"), "down_time": (MAX_DURATION, "s"),
+    "side_deadband": (MAX_LENGTH, "m"),
+}
+# Largest value of each field (its unit): lengths and times as for the controller
+# (apfnav.control.limits), angles a half turn (the climb a quarter, checked below).
 
 PHASES = ("track", "turn", "up", "straight", "down")
 """Modes a :class:`SequentialOperation` reports, in sequence order (track = head for goal)."""
@@ -43,6 +54,10 @@ class SequentialConfig:
     The defaults were tuned once, on the built-in ``vertical-3d`` scenario (a grid over
     trigger range, turn, up and straight times, keeping the fastest setting that clears
     the ridge by at least 1 m), and are used unchanged everywhere else.
+
+    Limits: every value is a finite number >= 0 (``trigger_range`` and ``trigger_cone``
+    > 0), non-zero ones >= 1e-12; lengths <= 1e6 m, times <= 1e8 s, angles <= pi rad
+    (``climb_angle`` < pi/2); anything else raises :class:`ConfigError` naming the field.
 
     Attributes:
         trigger_range: a detection closer than this (m) and inside ``trigger_cone`` of the
@@ -74,10 +89,22 @@ class SequentialConfig:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            if isinstance(v, bool) or not isinstance(v, int | float):
                 raise ConfigError(f"{f.name}: expected a finite number, got {v!r}")
-            if v < 0 or (v == 0 and f.name in ("trigger_range", "trigger_cone")):
+            try:
+                x = float(v)
+            except OverflowError:  # an int beyond the float range
+                x = math.inf if v > 0 else -math.inf
+            if math.isnan(x) or (math.isinf(x) and isinstance(v, float)):
+                raise ConfigError(f"{f.name}: expected a finite number, got {v!r}")
+            if x < 0 or (x == 0 and f.name in ("trigger_range", "trigger_cone")):
                 raise ConfigError(f"{f.name}: expected a value > 0, got {v!r}")
+            high, unit = _HIGH[f.name]
+            if x > high:
+                raise ConfigError(f"{f.name}: expected a value <= {high:g} {unit}, got {v!r}")
+            if 0 < x < MIN_MAGNITUDE:
+                raise ConfigError(f"{f.name}: expected 0 or a value >= {MIN_MAGNITUDE:g} "
+                                  f"(smaller numbers underflow), got {v!r}")
         if self.climb_angle >= math.pi / 2:
             raise ConfigError(f"climb_angle: expected < pi/2 rad, got {self.climb_angle!r}")
 
@@ -91,7 +118,11 @@ class SequentialConfig:
             if key.endswith("_deg") and name in ANGLE_FIELDS:
                 if isinstance(value, bool) or not isinstance(value, int | float):
                     raise ConfigError(f"{key}: expected a number of degrees, got {value!r}")
-                values[name] = math.radians(value)
+                try:
+                    values[name] = math.radians(value)
+                except OverflowError:  # an int beyond the float range
+                    raise ConfigError(f"{key}: expected a value <= 180 deg, got "
+                                      f"{value!r}") from None
             elif name in ANGLE_FIELDS:
                 raise ConfigError(f"{key}: angles are given in degrees in files: use {key}_deg")
             else:

@@ -37,6 +37,7 @@ from apfnav.cli.common import (
     finish_out_dir,
     run_command,
 )
+from apfnav.control.limits import MAX_SEED
 from apfnav.sim.metrics import METRIC_KEYS
 
 __all__ = ["app", "main"]
@@ -262,7 +263,8 @@ def run_cmd(
     controller: Annotated[str, typer.Option(
         "--controller", "-c", help="potential, sequential (3D only), plain, another "
         "registered controller, or a user's package.module:factory.")] = "potential",
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the sensor's randomness.")] = 0,
+    seed: Annotated[int, typer.Option(
+        min=0, max=MAX_SEED, help="Seed of the sensor's randomness.")] = 0,
     out: Annotated[Path | None, typer.Option(
         help="Write trajectory.csv, trajectory.parquet, metrics.json, path.png (and "
              "path3d.png for a 3D scenario) here.")] = None,
@@ -316,7 +318,8 @@ def compare_cmd(
     controllers: Annotated[str | None, typer.Option(
         help="Comma-separated controllers: registered names or package.module:factory "
              "(default: potential,sequential in 3D, potential,plain in 2D).")] = None,
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the sensor's randomness.")] = 0,
+    seed: Annotated[int, typer.Option(
+        min=0, max=MAX_SEED, help="Seed of the sensor's randomness.")] = 0,
     out: Annotated[Path | None, typer.Option(
         help="Write compare.png (paths), time.png, energy.png and compare.csv here.")] = None,
     dpi: Annotated[float, typer.Option(min=10, max=600, help="Figure resolution.")] = 150,
@@ -373,7 +376,7 @@ def field_cmd(
              "finite, within the scenario's heights (start, goal, obstacles) widened by "
              "the sensor range. Not for a 2D scenario.",
     )] = None,
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the path's run.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, max=MAX_SEED, help="Seed of the path's run.")] = 0,
     dpi: Annotated[float, typer.Option(min=10, max=600, help="Figure resolution.")] = 150,
 ) -> None:
     """Draw the potential field with -grad P arrows and a potential-method path (Fig. 1)."""
@@ -395,7 +398,7 @@ def field_cmd(
 @app.command("reproduce")
 def reproduce_cmd(
     out: Annotated[Path, typer.Option(help="Output directory.")] = Path("apfnav-results"),
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the simulations.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, max=MAX_SEED, help="Seed of the simulations.")] = 0,
     dpi: Annotated[float, typer.Option(min=10, max=600, help="Figure resolution.")] = 150,
 ) -> None:
     """Run the paper's three simulations; write Figures 1, 4-8, results.csv and results.md."""

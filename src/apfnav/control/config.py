@@ -20,6 +20,20 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
+from apfnav.control.limits import (
+    MAX_CAPACITY,
+    MAX_COUNT,
+    MAX_DIRECTIONS,
+    MAX_DURATION,
+    MAX_GROWTH,
+    MAX_LENGTH,
+    MAX_MAGNITUDE,
+    MAX_REACH_HORIZON,
+    MAX_SENSOR_RANGE,
+    MAX_VEHICLE_RADIUS,
+    MIN_LENGTH,
+    MIN_MAGNITUDE,
+)
 from apfnav.errors import ConfigError, unknown_names
 
 __all__ = ["CHOICES", "DESCENT_TABLE", "FEATURES", "SPEED_TABLE", "ControllerConfig",
@@ -168,6 +182,14 @@ class ControllerConfig:
     ``reach_clearance`` (absolute metres, not scaled) and of the costs were set for the
     REMUS 100 class AUV (30 m sonar, 20.8 m turning radius); a smaller vehicle needs
     smaller ones.
+
+    Limits (:mod:`apfnav.control.limits`): ``sensor_range`` in [1e-6, 1e5] m; other
+    lengths in (0, 1e6] m (``body_radius`` <= 1e3 m; those that may be 0 say so above);
+    ``reach_horizon`` (or ``sensor_range`` when it is None) <= 5000 m with the reachable
+    descent; times in (0, 1e8] s; weights, gains and costs <= 1e9; ``escape_growth`` <=
+    1e3; ``capacity`` <= 100000, ``lookahead_directions`` <= 3600, ``alternation_steps``
+    <= 1e6; a non-zero value has magnitude >= 1e-12. Anything else raises
+    :class:`ConfigError` naming the field and the allowed range.
     """
 
     sensor_range: float = 10.0
@@ -239,25 +261,44 @@ class ControllerConfig:
                 if isinstance(value, bool) or not isinstance(value, int):
                     raise ConfigError(f"{f.name}: expected an integer, got {value!r}")
                 low = _INTEGER_LOW[f.name]
-                high = _INTEGER_HIGH.get(f.name)
-                if value < low or (high is not None and value > high):
-                    want = f">= {low}" if high is None else f"in [{low}, {high}]"
-                    raise ConfigError(f"{f.name}: expected an integer {want}, got {value!r}")
+                high = _INTEGER_HIGH[f.name]
+                if value < low or value > high:
+                    raise ConfigError(f"{f.name}: expected an integer in [{low}, {high}], "
+                                      f"got {value!r}")
                 continue
             if value is None and f.name in DERIVED_FROM_SENSOR_RANGE:
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ConfigError(f"{f.name}: expected a number, got {value!r}")
-            if not math.isfinite(value):
+            try:
+                x = float(value)
+            except OverflowError:  # an int beyond the float range
+                x = math.inf if value > 0 else -math.inf
+            if math.isnan(x):
                 raise ConfigError(f"{f.name}: expected a finite number, got {value!r}")
-            lo, lo_ok, hi, hi_ok = _RANGES.get(f.name, (0.0, False, math.inf, False))
-            if value < lo or (value == lo and not lo_ok) or value > hi or (
-                value == hi and not hi_ok
-            ):
+            lo, lo_ok, hi, hi_ok = _RANGES.get(f.name, _LENGTH)
+            if x < lo or (x == lo and not lo_ok) or x > hi or (x == hi and not hi_ok):
                 lo_s = "[" if lo_ok else "("
                 hi_s = "]" if hi_ok else ")"
                 raise ConfigError(
                     f"{f.name}: expected a value in {lo_s}{lo:g}, {hi:g}{hi_s}, got {value!r}"
+                )
+            if 0.0 < abs(x) < MIN_MAGNITUDE:
+                either = "0 or " if lo_ok else ""
+                raise ConfigError(
+                    f"{f.name}: expected {either}a value >= {MIN_MAGNITUDE:g} (smaller "
+                    f"numbers underflow), got {value!r}"
+                )
+        if self.descent == "reachable":
+            horizon = (self.sensor_range if self.reach_horizon is None
+                       else self.reach_horizon)
+            if horizon > MAX_REACH_HORIZON:
+                given = ("" if self.reach_horizon is not None
+                         else f" (left at None: sensor_range {self.sensor_range:g})")
+                raise ConfigError(
+                    f"reach_horizon: expected a value in (0, {MAX_REACH_HORIZON:g}] with "
+                    f"descent = 'reachable' (every path is sampled at most "
+                    f"1 m apart), got {horizon!r}{given}"
                 )
         if type(self) is ControllerConfig:  # a resolved config has its lengths filled in
             self._check_features()
@@ -533,30 +574,41 @@ _BOOLEAN = ("adapt_goal_weight", "reach_carry_turn", "reach_truncate")
 # integer parameters: smallest value
 _INTEGER_LOW = {"capacity": 1, "alternation_steps": 0, "lookahead_directions": 4,
                 "confirm_hits": 1, "reach_headings": 4}
-# integer parameters with a largest value (confirm_hits: the cap of an entry's merge
-# count, apfnav.control.memory.MAX_MERGE_COUNT, which a test keeps equal)
-_INTEGER_HIGH = {"confirm_hits": 16, "reach_headings": 360}
+# integer parameters: largest value (confirm_hits: the cap of an entry's merge count,
+# apfnav.control.memory.MAX_MERGE_COUNT, which a test keeps equal)
+_INTEGER_HIGH = {"capacity": MAX_CAPACITY, "alternation_steps": MAX_COUNT,
+                 "lookahead_directions": MAX_DIRECTIONS, "confirm_hits": 16,
+                 "reach_headings": 360}
 
-# name: (low, low inclusive, high, high inclusive); default is (0, exclusive, inf, exclusive)
+# name: (low, low inclusive, high, high inclusive); a length (m) is _LENGTH unless listed.
+# Every non-zero value must also have a magnitude >= MIN_MAGNITUDE (apfnav.control.limits).
+_LENGTH = (0.0, False, MAX_LENGTH, True)
+_COST = (0.0, True, MAX_MAGNITUDE, True)  # a weight, gain or cost that may be 0
+_CLEARANCE = (0.0, True, MAX_LENGTH, True)  # a length that may be 0
 _RANGES: dict[str, tuple[float, bool, float, bool]] = {
-    "body_radius": (0.0, True, math.inf, False),
-    "lookahead_inertia": (0.0, True, math.inf, False),
-    "reach_delay": (0.0, True, math.inf, False),
-    "reach_inertia": (0.0, True, math.inf, False),
-    "reach_vertical_cost": (0.0, True, math.inf, False),
-    "reach_barrier": (0.0, True, math.inf, False),
-    "speed_clearance": (0.0, True, math.inf, False),
-    "slow_clearance": (0.0, True, math.inf, False),
-    "speed_margin": (0.0, True, math.inf, False),
+    "sensor_range": (MIN_LENGTH, True, MAX_SENSOR_RANGE, True),
+    "w_o": (0.0, False, MAX_MAGNITUDE, True),
+    "w_d": (0.0, False, MAX_MAGNITUDE, True),
+    "deadlock_window": (0.0, False, MAX_DURATION, True),
+    "escape_duration": (0.0, False, MAX_DURATION, True),
+    "body_radius": (0.0, True, MAX_VEHICLE_RADIUS, True),
+    "lookahead_inertia": _CLEARANCE,
+    "reach_delay": _CLEARANCE,
+    "reach_inertia": _COST,
+    "reach_vertical_cost": _COST,
+    "reach_barrier": _COST,
+    "speed_clearance": _CLEARANCE,
+    "slow_clearance": _CLEARANCE,
+    "speed_margin": _CLEARANCE,
     "min_speed": (0.0, False, 1.0, True),
     "behind_factor": (0.0, True, 1.0, True),
     "braking_factor": (0.0, True, 1.0, True),
-    "approach_gain": (0.0, True, math.inf, False),
+    "approach_gain": _COST,
     "progress_ratio": (0.0, True, 1.0, False),
     "escape_goal_factor": (0.0, True, 1.0, False),
-    "escape_bias": (0.0, True, math.inf, False),
-    "escape_growth": (1.0, True, math.inf, False),
-    "virtual_obstacle_gain": (0.0, True, math.inf, False),
+    "escape_bias": _COST,
+    "escape_growth": (1.0, True, MAX_GROWTH, True),
+    "virtual_obstacle_gain": _COST,
 }
 
 

@@ -10,6 +10,8 @@ in a row) or ``escape_duration``, then restore ``w_d``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from apfnav.control.config import ResolvedConfig
@@ -89,7 +91,10 @@ class Escape:
         self._origin = x.copy()
         self._t0 = t
         self._side = escape_side(push, g)
-        self._limit = p.escape_distance * p.escape_growth ** (self._streak - 1)
+        try:
+            self._limit = p.escape_distance * p.escape_growth ** (self._streak - 1)
+        except OverflowError:  # a long streak of escapes: no distance ends this one
+            self._limit = math.inf
         memory.pin_near(x, p.pin_radius)
         if p.virtual_obstacle_gain > 0:
             memory.pin_point(x, t, p.virtual_obstacle_gain)

@@ -52,7 +52,7 @@ def _number(owner: str, name: str, value: Any, low: float, high: float, unit: st
         raise ConfigError(f"{owner}.{name}: expected {allowed}, got {value!r}")
     try:
         x = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond 1e308
         raise ConfigError(f"{owner}.{name}: expected {allowed}, got {value!r}") from None
     if (not math.isfinite(x) or (x <= low if open_low else x < low)
             or (x >= high if open_high else x > high)):

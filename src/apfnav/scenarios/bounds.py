@@ -18,7 +18,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from apfnav.control import limits as _limits
 from apfnav.scenarios.common import PydanticCustomError
+from apfnav.sim import sensors as _sensors
 
 __all__ = [
     "MAX_ANGLE_DEG",
@@ -55,13 +57,13 @@ __all__ = [
 # ---- lengths (m) ---------------------------------------------------------------------
 MAX_COORD = 1e6
 """|x|, |y|, |z| of every position, centre, corner, vertex and height, m."""
-MIN_LENGTH = 1e-6
+MIN_LENGTH = _limits.MIN_LENGTH
 """Smallest radius, edge length, grid spacing, goal radius, vehicle radius, sensor range, m."""
-MAX_LENGTH = 1e6
+MAX_LENGTH = _limits.MAX_LENGTH
 """Radii, edge lengths, grid spacing, goal radius, sensor noise, m."""
-MAX_VEHICLE_RADIUS = 1e3
+MAX_VEHICLE_RADIUS = _limits.MAX_VEHICLE_RADIUS
 """Collision radius of the vehicle, m."""
-MAX_SENSOR_RANGE = 1e5
+MAX_SENSOR_RANGE = _limits.MAX_SENSOR_RANGE
 """Sensor range, m."""
 
 # ---- time (s) ------------------------------------------------------------------------
@@ -69,7 +71,7 @@ MIN_DT = 1e-6
 """Smallest dynamics step, s."""
 MAX_DT = 1e3
 """Largest dynamics step, s."""
-MAX_DURATION = 1e8
+MAX_DURATION = _limits.MAX_DURATION
 """Longest run, s (about three years)."""
 MAX_STEPS = 10_000_000
 """Most dynamics steps of a run: ``duration / dt`` (every step is recorded)."""
@@ -77,9 +79,9 @@ MIN_CONTROLLER_RATE = 1e-3
 """Slowest controller update rate, Hz (the fastest is ``1 / dt``)."""
 
 # ---- motion --------------------------------------------------------------------------
-MIN_SPEED = 1e-6
+MIN_SPEED = _limits.MIN_SPEED
 """Slowest vehicle speed, m/s."""
-MAX_SPEED = 50.0
+MAX_SPEED = _limits.MAX_SPEED
 """Vehicle speed and each component of the water current, m/s."""
 MAX_ANGLE_DEG = 360.0
 """|heading|, |yaw|, |azimuth| in degrees."""
@@ -91,15 +93,15 @@ MAX_VERTICES = 1_000
 """Vertices of a polygon or prism footprint."""
 MAX_HEIGHTFIELD_POINTS = 1_000_000
 """Grid points (rows x columns) of a heightfield."""
-MAX_RAYS = 10_000
+MAX_RAYS = _sensors.MAX_RAYS
 """Rays of an omni / lidar sensor, or of one beam."""
-MAX_BEAMS = 1_000
+MAX_BEAMS = _sensors.MAX_BEAMS
 """Beams of a beams sensor."""
-MAX_TOTAL_RAYS = 100_000
+MAX_TOTAL_RAYS = _sensors.MAX_TOTAL_RAYS
 """Rays of a sensor, all beams together."""
 MAX_SEEDS = 100_000
 """Seeds of a suite or a scenario entry (a count, or the length of a list)."""
-MAX_SEED = 2**32 - 1
+MAX_SEED = _limits.MAX_SEED
 """Largest seed (of a run, or of a generator block)."""
 
 # ---- generators ----------------------------------------------------------------------
@@ -111,10 +113,10 @@ MAX_ROUTE_CELLS = 20_000_000
 """Grid cells of a generator's route check."""
 
 # ---- free-form tables ----------------------------------------------------------------
-MAX_MAGNITUDE = 1e9
+MAX_MAGNITUDE = _limits.MAX_MAGNITUDE
 """|x| of every number in ``[controller]``, ``[sequential]`` and a suite's ``overrides`` /
 ``params`` tables (the configs check their own ranges within it)."""
-MIN_MAGNITUDE = 1e-12
+MIN_MAGNITUDE = _limits.MIN_MAGNITUDE
 """Smallest |x| of a non-zero number in those tables and in every bounded field of a
 scenario file (0 itself is allowed where the field's range has it)."""
 

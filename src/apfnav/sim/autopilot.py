@@ -34,6 +34,18 @@ def _wrap(a: float) -> float:
 def _clip(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
+# Limits of the parameters: generous bounds that keep the loop's outputs finite.
+MAX_GAIN = 1e6
+"""Largest gain and drag coefficient."""
+MAX_THRUST = 1e6
+"""Largest thrust, N."""
+MIN_RATE = 1e-4
+"""Smallest rate limit (rad/s), pitch and fin limit (rad), and largest thrust (N)."""
+MAX_RATE = 100.0
+"""Largest rate limit, rad/s."""
+MAX_TAU = 1e3
+"""Longest setpoint time constant, s."""
+
 
 class HeadingDepthAutopilot:
     """Heading, flight-path/pitch and speed autopilot of a torpedo AUV.
@@ -94,26 +106,30 @@ class HeadingDepthAutopilot:
         path_rate_max: float = math.radians(8.0),
         setpoint_tau: float = 2.0,
     ) -> None:
-        self.kp_heading = finite_number(kp_heading, "kp_heading", low=0)
-        self.kd_heading = finite_number(kd_heading, "kd_heading", low=0)
-        self.ki_heading = finite_number(ki_heading, "ki_heading", low=0)
-        self.kp_pitch = finite_number(kp_pitch, "kp_pitch", low=0)
-        self.kd_pitch = finite_number(kd_pitch, "kd_pitch", low=0)
-        self.ki_pitch = finite_number(ki_pitch, "ki_pitch", low=0)
-        self.kp_path = finite_number(kp_path, "kp_path", low=0)
-        self.ki_path = finite_number(ki_path, "ki_path", low=0)
-        self.max_pitch = finite_number(max_pitch, "max_pitch", positive=True)
+        self.kp_heading = finite_number(kp_heading, "kp_heading", low=0, high=MAX_GAIN)
+        self.kd_heading = finite_number(kd_heading, "kd_heading", low=0, high=MAX_GAIN)
+        self.ki_heading = finite_number(ki_heading, "ki_heading", low=0, high=MAX_GAIN)
+        self.kp_pitch = finite_number(kp_pitch, "kp_pitch", low=0, high=MAX_GAIN)
+        self.kd_pitch = finite_number(kd_pitch, "kd_pitch", low=0, high=MAX_GAIN)
+        self.ki_pitch = finite_number(ki_pitch, "ki_pitch", low=0, high=MAX_GAIN)
+        self.kp_path = finite_number(kp_path, "kp_path", low=0, high=MAX_GAIN)
+        self.ki_path = finite_number(ki_path, "ki_path", low=0, high=MAX_GAIN)
+        self.max_pitch = finite_number(max_pitch, "max_pitch", low=MIN_RATE)
         if self.max_pitch >= 0.5 * _PI:
             raise ConfigError(f"max_pitch must be in (0, pi/2) rad, got {max_pitch!r}")
-        self.fin_max = finite_number(fin_max, "fin_max", positive=True)
-        self.kp_speed = finite_number(kp_speed, "kp_speed", low=0)
-        self.ki_speed = finite_number(ki_speed, "ki_speed", low=0)
-        self.drag_coefficient = finite_number(drag_coefficient, "drag_coefficient", low=0)
-        self.thrust_min = finite_number(thrust_min, "thrust_min", low=0)
-        self.thrust_max = finite_number(thrust_max, "thrust_max", positive=True)
-        self.heading_rate_max = finite_number(heading_rate_max, "heading_rate_max", positive=True)
-        self.path_rate_max = finite_number(path_rate_max, "path_rate_max", positive=True)
-        self.setpoint_tau = finite_number(setpoint_tau, "setpoint_tau", low=0)
+        self.fin_max = finite_number(fin_max, "fin_max", low=MIN_RATE, high=0.5 * _PI)
+        self.kp_speed = finite_number(kp_speed, "kp_speed", low=0, high=MAX_GAIN)
+        self.ki_speed = finite_number(ki_speed, "ki_speed", low=0, high=MAX_GAIN)
+        self.drag_coefficient = finite_number(drag_coefficient, "drag_coefficient",
+                                              low=0, high=MAX_GAIN)
+        self.thrust_min = finite_number(thrust_min, "thrust_min", low=0, high=MAX_THRUST)
+        self.thrust_max = finite_number(thrust_max, "thrust_max",
+                                        low=MIN_RATE, high=MAX_THRUST)
+        self.heading_rate_max = finite_number(heading_rate_max, "heading_rate_max",
+                                              low=MIN_RATE, high=MAX_RATE)
+        self.path_rate_max = finite_number(path_rate_max, "path_rate_max",
+                                           low=MIN_RATE, high=MAX_RATE)
+        self.setpoint_tau = finite_number(setpoint_tau, "setpoint_tau", low=0, high=MAX_TAU)
         if self.thrust_min >= self.thrust_max:
             raise ConfigError(
                 f"thrust_min must be < thrust_max, got {thrust_min!r} >= {thrust_max!r}"

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from apfnav.control.limits import MAX_LENGTH, MAX_SENSOR_RANGE, MIN_LENGTH
 from apfnav.errors import ConfigError, InputError
 from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
@@ -43,6 +44,15 @@ __all__ = [
     "LidarSensor",
     "body_to_world",
 ]
+
+# Limits of a sensor (range and noise: apfnav.control.limits); the scenario files' limits
+# (apfnav.scenarios.bounds) are these.
+MAX_RAYS = 10_000
+"""Rays of an omni / lidar sensor, or of one beam."""
+MAX_BEAMS = 1_000
+"""Beams of a beams sensor."""
+MAX_TOTAL_RAYS = 100_000
+"""Rays of a sensor, all beams together."""
 
 
 def body_to_world(attitude: Any) -> np.ndarray:
@@ -153,9 +163,16 @@ class Beam:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float | np.number):
                 raise ConfigError(f"Beam.{name}: expected a finite number (rad), got {v!r}")
-            if not math.isfinite(v):
+            try:
+                x = float(v)
+            except OverflowError:  # an int beyond the float range
+                x = math.inf
+            if not math.isfinite(x):
                 raise ConfigError(f"Beam.{name}: expected a finite number (rad), got {v!r}")
-            object.__setattr__(self, name, float(v))
+            if abs(x) > 2.0 * math.pi:
+                raise ConfigError(f"Beam.{name}: expected a value in [-2 pi, 2 pi] rad, "
+                                  f"got {v!r}")
+            object.__setattr__(self, name, x)
         if not abs(self.elevation) <= math.pi / 2:
             raise ConfigError(
                 f"Beam.elevation: expected a value in [-pi/2, pi/2], got {self.elevation}"
@@ -167,6 +184,8 @@ class Beam:
         rays = self.rays
         if isinstance(rays, bool) or not isinstance(rays, int | np.integer) or rays < 1:
             raise ConfigError(f"Beam.rays: expected an integer >= 1, got {rays!r}")
+        if rays > MAX_RAYS:
+            raise ConfigError(f"Beam.rays: expected an integer in [1, {MAX_RAYS}], got {rays!r}")
         object.__setattr__(self, "rays", int(rays))
 
     @property
@@ -216,8 +235,10 @@ class _Sensor:
     def __init__(self, range: float, noise_std: float, dropout: float, false_rate: float):
         name = type(self).__name__
         checked = {
-            "max_range": finite_number(range, "range", owner=name, low=0.0, open_low=True),
-            "noise_std": finite_number(noise_std, "noise_std", owner=name, low=0.0),
+            "max_range": finite_number(range, "range", owner=name, low=MIN_LENGTH,
+                                       high=MAX_SENSOR_RANGE),
+            "noise_std": finite_number(noise_std, "noise_std", owner=name, low=0.0,
+                                       high=MAX_LENGTH),
             "dropout": finite_number(dropout, "dropout", owner=name, low=0.0, high=1.0),
             "false_rate": finite_number(false_rate, "false_rate", owner=name, low=0.0,
                                         high=1.0),
@@ -295,6 +316,9 @@ class _Sensor:
 def _count(owner: str, name: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
         raise ConfigError(f"{owner}.{name}: expected an integer >= 1, got {value!r}")
+    if value > MAX_RAYS:
+        raise ConfigError(f"{owner}.{name}: expected an integer in [1, {MAX_RAYS}], "
+                          f"got {value!r}")
     return int(value)
 
 
@@ -365,9 +389,16 @@ class BeamSensor(_Sensor):
             ) from None
         if not beams:
             raise ConfigError("BeamSensor.beams: expected at least one Beam")
+        if len(beams) > MAX_BEAMS:
+            raise ConfigError(f"BeamSensor.beams: expected at most {MAX_BEAMS} beams, got "
+                              f"{len(beams)}")
         for i, b in enumerate(beams):
             if not isinstance(b, Beam):
                 raise ConfigError(f"BeamSensor.beams[{i}]: expected a Beam, got {b!r}")
+        total = sum(b.rays for b in beams if isinstance(b, Beam))
+        if total > MAX_TOTAL_RAYS:
+            raise ConfigError(f"BeamSensor.beams: expected at most {MAX_TOTAL_RAYS} rays in "
+                              f"all, got {total}")
         body = np.concatenate([b.directions() for b in beams])
         index = np.repeat(np.arange(len(beams), dtype=np.int64), [b.rays for b in beams])
         body.setflags(write=False)

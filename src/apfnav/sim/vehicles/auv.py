@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from apfnav.control.limits import MAX_SPEED, MAX_VEHICLE_RADIUS, MIN_LENGTH, MIN_SPEED
 from apfnav.errors import ConfigError, InputError
 from apfnav.sim.autopilot import HeadingDepthAutopilot
 from apfnav.sim.checks import finite_number
@@ -251,6 +252,17 @@ def make_rhs(P: AUVModelParams, current_ned: tuple[float, float, float] = (0.0, 
     exec(compile(rhs_source(P, current_ned), "<apfnav AUV rhs>", "exec"), namespace)
     return namespace["rhs"]
 
+# Limits of the parameters (speed, radius and current: apfnav.control.limits; fin_max
+# <= 45 deg and max_substep <= 0.1 s are checked where they are set).
+MIN_FIN = 1e-4
+"""Smallest fin deflection limit (rad) and fin slew rate (rad/s)."""
+MAX_FIN_RATE = 100.0
+"""Largest fin slew rate, rad/s."""
+MAX_TAU = 1e3
+"""Longest thrust time constant, s."""
+MIN_SUBSTEP = 1e-4
+"""Shortest integration substep, s (a step of dt takes dt / max_substep substeps)."""
+
 
 class AUV:
     """REMUS 100 class torpedo AUV: 6-DOF dynamics, fins, propeller and an autopilot.
@@ -305,33 +317,40 @@ class AUV:
             )
         self.params = params
         self._max_speed = top = params.max_speed
-        self.min_speed = finite_number(min_speed, "min_speed", low=0, unit=" m/s")
+        self.min_speed = finite_number(min_speed, "min_speed", low=0, high=MAX_SPEED,
+                                       unit=" m/s")
         if self.min_speed >= top:
             raise ConfigError(
                 f"min_speed must be < the top speed {top:.3f} m/s of "
                 f"{params.name}, got {min_speed!r}"
             )
-        self.speed = finite_number(speed, "speed", positive=True, unit=" m/s")
+        self.speed = finite_number(speed, "speed", low=MIN_SPEED, high=MAX_SPEED, unit=" m/s")
         if not (self.min_speed <= self.speed <= top):
             raise ConfigError(
                 f"speed must be within [min_speed, top speed] = [{self.min_speed:.3f}, "
                 f"{top:.3f}] m/s for {params.name}, got {speed!r}"
             )
-        self.radius = finite_number(radius, "radius", positive=True, unit=" m")
+        self.radius = finite_number(radius, "radius", low=MIN_LENGTH, high=MAX_VEHICLE_RADIUS,
+                                    unit=" m")
         try:
             cur = np.asarray(current, dtype=float)
         except (TypeError, ValueError) as exc:
             raise ConfigError(f"current must be a 3-vector in m/s, got {current!r}") from exc
         if cur.shape != (3,) or not np.all(np.isfinite(cur)):
             raise ConfigError(f"current must be a finite 3-vector in m/s, got {current!r}")
+        if np.any(np.abs(cur) > MAX_SPEED):
+            raise ConfigError(f"current must have components in [-{MAX_SPEED:g}, "
+                              f"{MAX_SPEED:g}] m/s, got {current!r}")
         self.current = cur.copy()
         self.current.setflags(write=False)
-        self.fin_max = finite_number(fin_max, "fin_max", positive=True, unit=" rad")
+        self.fin_max = finite_number(fin_max, "fin_max", low=MIN_FIN, unit=" rad")
         if self.fin_max > math.radians(45.0):
             raise ConfigError(f"fin_max must be <= 45 deg (0.785 rad), got {fin_max!r}")
-        self.fin_rate = finite_number(fin_rate, "fin_rate", positive=True, unit=" rad/s")
-        self.thrust_tau = finite_number(thrust_tau, "thrust_tau", low=0, unit=" s")
-        self.max_substep = finite_number(max_substep, "max_substep", positive=True, unit=" s")
+        self.fin_rate = finite_number(fin_rate, "fin_rate", low=MIN_FIN, high=MAX_FIN_RATE,
+                                      unit=" rad/s")
+        self.thrust_tau = finite_number(thrust_tau, "thrust_tau", low=0, high=MAX_TAU, unit=" s")
+        self.max_substep = finite_number(max_substep, "max_substep", low=MIN_SUBSTEP,
+                                         unit=" s")
         if self.max_substep > 0.1:
             raise ConfigError(
                 f"max_substep must be <= 0.1 s for RK4 stability, got {max_substep!r}"

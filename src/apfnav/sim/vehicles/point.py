@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from apfnav.control.limits import MAX_SPEED, MAX_VEHICLE_RADIUS, MIN_LENGTH, MIN_SPEED
 from apfnav.errors import ConfigError, InputError
 from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
@@ -43,8 +44,9 @@ class PointVehicle:
         if isinstance(dimension, bool) or dimension not in (2, 3):
             raise ConfigError(f"dimension must be 2 or 3, got {dimension!r}")
         self.dimension = int(dimension)
-        self.speed = finite_number(speed, "speed", positive=True, unit=" m/s")
-        self.radius = finite_number(radius, "radius", positive=True, unit=" m")
+        self.speed = finite_number(speed, "speed", low=MIN_SPEED, high=MAX_SPEED, unit=" m/s")
+        self.radius = finite_number(radius, "radius", low=MIN_LENGTH, high=MAX_VEHICLE_RADIUS,
+                                    unit=" m")
         if self.dimension == 2:
             self.actuator_names: tuple[str, ...] = ("heading",)
         else:

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass, fields
 
 from apfnav.errors import ConfigError
+from apfnav.sim.checks import real_magnitude
 
 __all__ = ["AUVParams", "REMUS100"]
 
@@ -127,10 +128,7 @@ class AUVParams:
                     raise ConfigError(f"AUVParams.name must be a str, got {self.name!r}")
                 continue
             value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"AUVParams.{f.name} must be a real number, got {value!r}")
-            if not math.isfinite(value):
-                raise ConfigError(f"AUVParams.{f.name} must be finite, got {value!r}")
+            real_magnitude(value, f"AUVParams.{f.name}")
         for name in ("length", "diameter", "weight", "buoyancy", "gravity", "Ixx", "Iyy", "Izz"):
             if getattr(self, name) <= 0.0:
                 raise ConfigError(f"AUVParams.{name} must be > 0, got {getattr(self, name)!r}")

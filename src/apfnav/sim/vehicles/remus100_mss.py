@@ -38,6 +38,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from apfnav.errors import ConfigError
+from apfnav.sim.checks import real_magnitude
 from apfnav.sim.vehicles._codegen import sum_source
 
 __all__ = ["REMUS100_MSS", "FossenAUVParams", "mss_model_parts"]
@@ -130,10 +131,7 @@ class FossenAUVParams:
                 if not isinstance(value, str):
                     raise ConfigError(f"FossenAUVParams.name must be a str, got {value!r}")
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"FossenAUVParams.{f.name} must be a real number, got {value!r}")
-            if not math.isfinite(value):
-                raise ConfigError(f"FossenAUVParams.{f.name} must be finite, got {value!r}")
+            real_magnitude(value, f"FossenAUVParams.{f.name}")
         for name in (
             "length", "diameter", "rho", "rho_hull", "gravity", "planform_ratio",
             "Cd_axial", "oswald", "crossflow_span", "T_surge", "T_sway", "T_yaw",

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from apfnav.control.limits import MAX_SPEED, MAX_VEHICLE_RADIUS, MIN_LENGTH, MIN_SPEED
 from apfnav.errors import InputError
 from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
@@ -20,6 +21,21 @@ from apfnav.sim.vehicles._common import (
 )
 
 __all__ = ["Unicycle"]
+
+# Limits of the parameters (speed and radius: apfnav.control.limits): generous physical
+# bounds that keep the stopping distance, the substep count and the state finite.
+MIN_RATE = 1e-3
+"""Smallest turn rate (rad/s), turn acceleration (rad/s^2) and heading gain (1/s)."""
+MAX_RATE = 100.0
+"""Largest turn rate, rad/s."""
+MIN_ACCEL = 1e-2
+"""Smallest acceleration, m/s^2 (the stopping distance from 50 m/s is then 125 km)."""
+MAX_ACCEL = 1e4
+"""Largest acceleration (m/s^2), turn acceleration (rad/s^2) and heading gain (1/s)."""
+MIN_SUBSTEP = 1e-4
+"""Shortest integration substep, s (a step of dt takes dt / max_substep substeps)."""
+MAX_SUBSTEP = 1.0
+"""Longest integration substep, s."""
 
 
 class Unicycle:
@@ -74,13 +90,18 @@ class Unicycle:
         heading_gain: float = 4.0,
         max_substep: float = 0.05,
     ) -> None:
-        self.speed = finite_number(speed, "speed", positive=True, unit=" m/s")
-        self.turn_rate = finite_number(turn_rate, "turn_rate", positive=True, unit=" rad/s")
-        self.accel = finite_number(accel, "accel", positive=True, unit=" m/s^2")
-        self.turn_accel = finite_number(turn_accel, "turn_accel", positive=True, unit=" rad/s^2")
-        self.radius = finite_number(radius, "radius", positive=True, unit=" m")
-        self.heading_gain = finite_number(heading_gain, "heading_gain", positive=True, unit=" 1/s")
-        self.max_substep = finite_number(max_substep, "max_substep", positive=True, unit=" s")
+        self.speed = finite_number(speed, "speed", low=MIN_SPEED, high=MAX_SPEED, unit=" m/s")
+        self.turn_rate = finite_number(turn_rate, "turn_rate", low=MIN_RATE, high=MAX_RATE,
+                                       unit=" rad/s")
+        self.accel = finite_number(accel, "accel", low=MIN_ACCEL, high=MAX_ACCEL, unit=" m/s^2")
+        self.turn_accel = finite_number(turn_accel, "turn_accel", low=MIN_RATE,
+                                        high=MAX_ACCEL, unit=" rad/s^2")
+        self.radius = finite_number(radius, "radius", low=MIN_LENGTH, high=MAX_VEHICLE_RADIUS,
+                                    unit=" m")
+        self.heading_gain = finite_number(heading_gain, "heading_gain", low=MIN_RATE,
+                                          high=MAX_ACCEL, unit=" 1/s")
+        self.max_substep = finite_number(max_substep, "max_substep", low=MIN_SUBSTEP,
+                                         high=MAX_SUBSTEP, unit=" s")
         self.energy_weights = np.array([1.0 / self.speed, 0.5 / self.turn_rate])
         self.energy_weights.setflags(write=False)
         self._state: VehicleState | None = None
