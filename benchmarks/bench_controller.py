@@ -5,7 +5,7 @@ Target: <= 30 us per step at 64 stored points on a 2-core machine.
 The memory is pre-filled to the size asked (capacity = size); each step brings 3
 detections (the paper's three beams). The vehicle is held still; in the first two regimes
 the deadlock detector runs every step but its thresholds are out of reach
-(``deadlock_window`` 1e9 s, no alternation check), so the controller stays in ``track``
+(``deadlock_window`` 1e8 s, no alternation check), so the controller stays in ``track``
 mode as a moving vehicle would:
 
 - ``steady``: the detections re-observe stored coordinates (with 5 cm noise) and merge,
@@ -47,7 +47,7 @@ def bench(dim: int, size: int, repeat: int, cls=AvoidanceController,
           regime: str = "steady") -> tuple[float, float]:
     """(median us per step, share of steps in track mode)."""
     rng = np.random.default_rng(0)
-    quiet = {} if regime == "escape" else {"deadlock_window": 1e9, "alternation_steps": 0}
+    quiet = {} if regime == "escape" else {"deadlock_window": 1e8, "alternation_steps": 0}
     if regime == "reach":
         quiet.update(descent="reachable", body_radius=0.5, reaction_distance=20.0)
     if regime == "reach65":
