@@ -24,6 +24,7 @@ nav:
       - The controller: controller.md
       - Designing the parameters: design.md
       - Numerics: numerics.md
+      - Reliability: reliability.md
       - Performance: performance.md
       - Vehicle models: vehicles.md
   - Simulation and experiments:
