@@ -27,7 +27,13 @@ from typing import Annotated
 import typer
 
 from apfnav.cli.batch import fail, run_standalone, run_suite
-from apfnav.cli.common import check_out_dir, check_results_file, finish_out_dir
+from apfnav.cli.common import (
+    MAX_WORKERS,
+    check_out_dir,
+    check_range,
+    check_results_file,
+    finish_out_dir,
+)
 from apfnav.errors import ApfnavError, ConfigError
 
 __all__ = ["barn", "barn_report", "main", "parse_seeds", "register"]
@@ -36,7 +42,10 @@ _DEFAULT_CONTROLLERS = "potential,potential-clutter,plain"
 
 
 def parse_seeds(text: str) -> tuple[int, ...]:
-    """Seeds from ``"0"``, ``"0-4"``, ``"0,3,7"`` (sorted, distinct, >= 0)."""
+    """Seeds from ``"0"``, ``"0-4"``, ``"0,3,7"`` (sorted, distinct, in [0, MAX_SEED], at
+    most MAX_SEEDS of them)."""
+    from apfnav.scenarios.bounds import MAX_SEED, MAX_SEEDS
+
     out: set[int] = set()
     for part in str(text).split(","):
         m = re.fullmatch(r"\s*(\d+)(?:\s*-\s*(\d+))?\s*", part)
@@ -46,7 +55,14 @@ def parse_seeds(text: str) -> tuple[int, ...]:
         hi = int(m.group(2)) if m.group(2) is not None else lo
         if hi < lo:
             raise ConfigError(f"--seeds: range {part.strip()!r} runs backwards")
+        check_range("--seeds", hi, 0, MAX_SEED, "seeds")
+        if hi - lo + 1 > MAX_SEEDS:  # before the range is built
+            raise ConfigError(f"--seeds: expected at most {MAX_SEEDS} seeds, got "
+                              f"{hi - lo + 1} ({part.strip()!r})")
         out.update(range(lo, hi + 1))
+        if len(out) > MAX_SEEDS:
+            raise ConfigError(f"--seeds: expected at most {MAX_SEEDS} seeds, got more "
+                              f"({text!r})")
     return tuple(sorted(out))
 
 
@@ -134,9 +150,9 @@ def barn_report(
         labels = [c.strip() for c in controllers.split(",") if c.strip()]
     if limit is not None and limit < 0:
         raise fail(ConfigError(f"--limit: expected an integer >= 0, got {limit}"))
-    if workers is not None and workers < 0:
-        raise fail(ConfigError(f"--workers: expected an integer >= 0, got {workers}"))
     try:
+        if workers is not None:
+            check_range("--workers", workers, 0, MAX_WORKERS, "an integer")
         check_results_file(db)
         check_barn_labels(db, labels)
         check_out_dir(out)

@@ -21,7 +21,9 @@ from apfnav.cli.common import (
     EXIT_INTERRUPTED,
     EXIT_TERMINATED,
     EXIT_USAGE,
+    MAX_WORKERS,
     check_out_dir,
+    check_range,
     check_results_file,
     error_lines,
     finish_out_dir,
@@ -76,6 +78,8 @@ def run_suite(suite: Any, db: Path, *, workers: int | None, dask: str | None,
     from apfnav.experiments.batch.store import ResultStore
 
     try:
+        if workers is not None:
+            check_range("--workers", workers, 0, MAX_WORKERS, "an integer")
         summary = run_batch(suite, db, workers=workers, dask=dask, progress=not quiet)
     except ApfnavError as exc:
         raise fail(exc) from None

@@ -35,8 +35,10 @@ __all__ = [
     "EXIT_OK",
     "EXIT_TERMINATED",
     "EXIT_USAGE",
+    "MAX_WORKERS",
     "PREFIX",
     "check_out_dir",
+    "check_range",
     "check_results_file",
     "check_out_file",
     "click_error_line",
@@ -54,6 +56,9 @@ EXIT_TERMINATED = 143  # 128 + SIGTERM: a batch stopped by SIGTERM (apfnav.cli.b
 
 PREFIX = "error: "
 """Start of every error line."""
+
+MAX_WORKERS = 1024
+"""Most worker processes of a ``--workers`` option (a process pool starts them all)."""
 
 
 def _one_line(text: Any) -> str:
@@ -208,6 +213,23 @@ def run_command(command: Any, argv: Sequence[str] | None = None, prog: str = "ap
 
 def _bad_parameter(option: str, message: str) -> Exception:
     return ConfigError(f"{option}: {message}")
+
+
+def _num(x: Any, exact: bool = False) -> str:
+    return str(x) if isinstance(x, int) or exact else f"{x:g}"
+
+
+def check_range(option: str, value: Any, low: Any, high: Any, what: str = "a number",
+                unit: str = "") -> None:
+    """Make sure the number ``value`` of ``option`` is in ``[low, high]`` (NaN is not).
+
+    Raises:
+        ConfigError: ``option: expected <what> in [low, high] <unit>, got <value>``.
+    """
+    if not low <= value <= high:
+        unit = f" {unit}" if unit else ""
+        raise _bad_parameter(option, f"expected {what} in [{_num(low)}, {_num(high)}]{unit}, "
+                                     f"got {_num(value, exact=True)}")
 
 
 def check_out_dir(path: Path, option: str = "--out") -> None:

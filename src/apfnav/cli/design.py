@@ -25,6 +25,8 @@ from typing import Annotated, Any
 
 import typer
 
+from apfnav.cli.common import check_range
+from apfnav.control.limits import MAX_SENSOR_RANGE, MIN_LENGTH
 from apfnav.errors import ConfigError
 
 __all__ = ["design_cmd", "main", "read_profile", "register", "sensor_from_options"]
@@ -63,6 +65,7 @@ def sensor_from_options(kind: str, range_m: float | None, fov: float | None) -> 
     if fov is not None and kind != "lidar":
         raise ConfigError(f"--fov: only --sensor lidar takes a field of view, not {kind!r}")
     rng = DEFAULT_RANGE if range_m is None else range_m
+    check_range("--range", rng, MIN_LENGTH, MAX_SENSOR_RANGE, unit="m")
     try:
         if kind == "paper":
             return SensorProfile.paper_beams(rng)

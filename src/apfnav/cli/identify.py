@@ -30,7 +30,8 @@ from typing import Annotated, Any
 
 import typer
 
-from apfnav.cli.common import check_out_dir, finish_out_dir
+from apfnav.cli.common import check_out_dir, check_range, finish_out_dir
+from apfnav.control.limits import MAX_SPEED, MIN_LENGTH, MIN_SPEED
 from apfnav.errors import ConfigError
 
 __all__ = ["identify_cmd", "main", "profile_toml", "register"]
@@ -73,6 +74,11 @@ def _speed_range(text: str | None) -> tuple[float, float] | None:
     except ValueError:
         raise ConfigError(f"--speed-range: expected LOWEST,HIGHEST in m/s (e.g. 1.2,2.5), "
                           f"got {text!r}") from None
+    if not (0.0 <= lo <= hi <= MAX_SPEED and hi >= MIN_SPEED
+            and (lo == 0.0 or lo >= MIN_SPEED)):
+        raise ConfigError(f"--speed-range: expected 0 <= LOWEST <= HIGHEST <= {MAX_SPEED:g} "
+                          f"m/s, HIGHEST >= {MIN_SPEED:g} and LOWEST 0 or >= {MIN_SPEED:g}, "
+                          f"got {text!r}")
     return lo, hi
 
 
@@ -109,6 +115,7 @@ def identify_cmd(
 ) -> None:
     """Identify a vehicle profile (turning radius, heading lag, Nomoto T, overshoot, climb)
     from a turning circle, a zig-zag and pitch steps: flown in the simulator or from a log."""
+    from apfnav.control.profiles import MAX_HULL
     from apfnav.sim import identify as ident
 
     if (vehicle is None) == (log is None):
@@ -124,6 +131,8 @@ def identify_cmd(
         if hull_radius is None:
             raise ConfigError("--hull-radius: required with --log (a log cannot show the "
                               "hull's size), in m")
+    if hull_radius is not None:
+        check_range("--hull-radius", hull_radius, MIN_LENGTH, MAX_HULL, unit="m")
     if dimension is not None and dimension not in (2, 3):
         raise ConfigError(f"--dimension: expected 2 or 3, got {dimension}")
     rng = _speed_range(speed_range)
