@@ -36,7 +36,7 @@ from apfnav.control.config import (
 )
 from apfnav.control.feasibility import Feasibility, feasibility
 from apfnav.control.profiles import SensorProfile, VehicleProfile
-from apfnav.errors import ConfigError
+from apfnav.errors import ConfigError, unknown_names
 
 __all__ = ["FREE_CONSTANTS", "Design", "design"]
 
@@ -144,16 +144,19 @@ class Design:
         return "\n".join(head + subs) + "\n"
 
 
-def design(vehicle: VehicleProfile, sensor: SensorProfile) -> Design:
+def design(vehicle: VehicleProfile, sensor: SensorProfile,
+           constants: Mapping[str, float] | None = None) -> Design:
     """The parameter set designed for ``vehicle`` with ``sensor`` (module docstring,
-    ``docs/design.md``). Deterministic; no simulation."""
+    ``docs/design.md``). Deterministic; no simulation. ``constants`` replaces some of
+    :data:`FREE_CONSTANTS` by name (an unknown name or a value that is not a finite
+    positive number raises :class:`~apfnav.errors.ConfigError`)."""
+    c = _constants(constants)
     feas = feasibility(vehicle, sensor)
     v, lag, r, h = vehicle.speed, vehicle.heading_lag, vehicle.turn_radius, vehicle.hull_radius
     big_l = vehicle.lag_distance
     s = sensor.range
     d_w = feas.wall_distance
     spot = vehicle.can_turn_on_spot
-    c = FREE_CONSTANTS
     f = DERIVED_FROM_SENSOR_RANGE
     vals: dict[str, Any] = {}
     why: dict[str, str] = {}
@@ -296,6 +299,24 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile) -> Design:
     return Design(config=config, values=MappingProxyType(values),
                   reasons=MappingProxyType(reasons), feasibility=feas,
                   warnings=tuple(warnings), vehicle=vehicle, sensor=sensor)
+
+
+def _constants(given: Mapping[str, float] | None) -> dict[str, float]:
+    """:data:`FREE_CONSTANTS` with ``given`` on top, checked."""
+    merged = dict(FREE_CONSTANTS)
+    if not given:
+        return merged
+    unknown = [k for k in given if k not in FREE_CONSTANTS]
+    if unknown:
+        raise ConfigError(unknown_names([str(k) for k in unknown], list(FREE_CONSTANTS),
+                                        "design constant"))
+    for name, value in given.items():
+        if (isinstance(value, bool) or not isinstance(value, int | float)
+                or not math.isfinite(value) or value <= 0):
+            raise ConfigError(f"design constant {name!r}: expected a finite number > 0, "
+                              f"got {value!r}")
+        merged[name] = float(value)
+    return merged
 
 
 def _clean(value: Any) -> Any:
