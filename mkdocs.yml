@@ -16,6 +16,7 @@ nav:
   - Getting started:
       - Installing: install.md
       - The apfnav command: cli.md
+      - Seeing a run in the browser: viewer.md
       - Connecting to a vehicle: integration.md
       - Identifying a vehicle: identify.md
       - Your own controller: custom-controller.md
@@ -30,9 +31,11 @@ nav:
   - Simulation and experiments:
       - Scenario file format: scenario-format.md
       - Batch runs and reports: batch.md
+      - Tuning on training worlds: tune.md
       - Experiments and results: experiments.md
       - Experiments log: experiments-log.md
       - BARN benchmark: barn.md
+      - Gymnasium environment: gym.md
   - API reference: api.md
 
 exclude_docs: |

@@ -36,6 +36,7 @@ LAYERS: dict[str, int] = {
     "sim": 3,
     "scenarios": 4,
     "experiments": 5,
+    "envs": 5,  # the Gymnasium environments, over scenarios like the experiments
     "plots": 6,
     "cli": 7,
 }
@@ -46,6 +47,7 @@ SURFACE = {"apfnav", "apfnav._entry", "apfnav.__main__"}
 #: (importing module, function or method, imported module): the upward imports allowed.
 ALLOWED_UPWARD = {
     ("apfnav.sim.simulate", "SimResult.plot", "apfnav.plots.paths"),
+    ("apfnav.sim.simulate", "SimResult.to_html", "apfnav.plots.html"),
 }
 
 #: Third-party packages the controller core must not import at module level.

@@ -1,5 +1,14 @@
 """The named controller parameter sets: :mod:`apfnav.control.presets`, re-exported."""
 
-from apfnav.control.presets import PRESETS, expand, preset, preset_config, preset_difference
+from apfnav.control.presets import (
+    DESIGNED_FROM,
+    PRESETS,
+    REMOVED,
+    check_preset,
+    preset,
+    preset_config,
+    split_preset,
+)
 
-__all__ = ["PRESETS", "expand", "preset", "preset_config", "preset_difference"]
+__all__ = ["DESIGNED_FROM", "PRESETS", "REMOVED", "check_preset", "preset", "preset_config",
+           "split_preset"]

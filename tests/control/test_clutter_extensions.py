@@ -14,13 +14,18 @@ from apfnav.control.freeway import corridor_gap
 from apfnav.control.memory import ObstacleMemory
 from apfnav.control.speed import STOP_SPEED
 from apfnav.errors import ConfigError
-from apfnav.experiments.benchmarks.barn import BARN_CONTROLLER, CLUTTER_OVERRIDES
 
 from test_controller import check_controller  # isort: skip
 
-# the BARN parameter set (a ground robot of 0.22 m radius among dense obstacles)
+# every clutter extension on, for a ground robot of 0.22 m radius among dense obstacles
+# (the hand-picked BARN set of apfnav 0.1, kept here as a fixture of these unit tests)
 CLUTTER = ControllerConfig(sensor_range=30.0).with_overrides(
-    **{**BARN_CONTROLLER, **CLUTTER_OVERRIDES})
+    reaction_distance=0.5, capacity=256, merge_distance=0.1, forget_distance=2.0,
+    path_halfwidth=1.0, approach_distance=1.0, near_goal_distance=1.0, min_progress=0.3,
+    escape_distance=1.0, pin_radius=1.0, deadlock_window=4.0, escape_duration=10.0,
+    repulsion_law="clearance", body_radius=0.22, influence_distance=1.0, w_o=0.02,
+    descent="lookahead", lookahead_inertia=0.1, memory_relevance="distance",
+    speed_clearance=1.5, slow_clearance=1.0, speed_margin=0.05, min_speed=0.02)
 
 
 def test_defaults_are_the_papers_logic():

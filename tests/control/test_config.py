@@ -58,9 +58,9 @@ def test_controller_table_of_a_scenario_file_suggests_the_closest_name():
     from apfnav.errors import ScenarioError
     from apfnav.scenarios import load_scenario, parse_scenario
 
-    text = load_scenario("deadlock-2d").to_toml()  # it has a [controller] table
-    assert text.count("[controller]\n") == 1
-    text = text.replace("[controller]\n", "[controller]\nw_oo = 1\n")
+    text = load_scenario("deadlock-2d").to_toml()
+    assert "[controller]" not in text  # the design is the default
+    text += "\n[controller]\nw_oo = 1\n"
     with pytest.raises(ScenarioError) as err:
         parse_scenario(text, "mine.toml")
     assert "mine.toml: controller.w_oo: unknown ControllerConfig parameter 'w_oo'; " \

@@ -19,7 +19,7 @@ def test_every_preset_builds_a_valid_config_and_round_trips_the_file_form(name):
     values = presets.preset(name)
     config = presets.preset_config(name, sensor_range=30.0)
     for key, value in values.items():
-        assert getattr(config, key) == value
+        assert key == "sensor_range" or getattr(config, key) == value
     assert flatten_table(nested_table(values)) == values
     assert ControllerConfig.from_table(nested_table(values)) == ControllerConfig(**values)
 
@@ -30,18 +30,42 @@ def test_paper_preset_is_the_literal_logic_and_presets_are_read_only():
         presets.PRESETS["auv"]["w_o"] = 1.0  # type: ignore[index]
     with pytest.raises(ConfigError, match="controller preset"):
         presets.preset("remus")
+    with pytest.raises(ConfigError, match="hand-picked clutter set"):
+        presets.preset("barn-clutter")
 
 
-def test_no_module_keeps_a_copy_of_a_preset():
-    """The AUV set's signature values appear in presets.py only (not in TOML or code)."""
+@pytest.mark.parametrize("name", sorted(presets.DESIGNED_FROM))
+def test_named_presets_are_the_design_of_a_named_vehicle(name):
+    """Computed, not stored: a preset is design(named profile, sensor).values."""
+    from apfnav.control.design import design
+    from apfnav.control.profiles import NAMED_VEHICLES
+
+    vehicle, sensor = presets.DESIGNED_FROM[name]
+    assert presets.preset(name) == dict(design(NAMED_VEHICLES[vehicle], sensor).values)
+
+
+def test_a_table_naming_a_preset_keeps_the_name_and_from_table_refuses_it():
+    kwargs = ControllerConfig.table_kwargs({"preset": "paper", "w_o": 0.5})
+    assert kwargs == {"preset": "paper", "w_o": 0.5}
+    with pytest.raises(ConfigError, match="preset_config"):
+        ControllerConfig.from_table({"preset": "paper"})
+    assert presets.split_preset({"preset": "auv", "w_o": 1.0}) == ("auv", {"w_o": 1.0})
+    with pytest.raises(ConfigError, match="controller preset"):
+        presets.split_preset({"preset": "nope"})
+
+
+def test_no_module_keeps_a_hand_picked_parameter_set():
+    """The hand-picked sets of apfnav 0.1 appear nowhere in the package (the design is
+    the default; named presets are computed)."""
     needles = ("braking_factor = 0.6", '"braking_factor": 0.6', "escape_growth = 2.0",
-               '"lookahead_inertia": 0.1', '"reach_horizon": 65.0')
+               '"lookahead_inertia": 0.1', '"reach_horizon": 65.0', '"w_o": 0.3,',
+               "w_o = 0.3", '"w_o": 0.02')
     for path in SRC.rglob("*"):
-        if path.suffix not in (".py", ".toml") or path.name == "presets.py":
+        if path.suffix not in (".py", ".toml"):
             continue
         text = path.read_text()
         for needle in needles:
-            assert needle not in text, f"{path}: holds a copy of a preset ({needle})"
+            assert needle not in text, f"{path}: holds a hand-picked set ({needle})"
 
 
 def test_a_feature_setting_with_its_feature_off_is_an_error():
@@ -66,7 +90,7 @@ def test_switching_the_descent_drops_the_old_descents_settings():
     grad = fls.with_overrides(descent="gradient")
     assert grad.reach_horizon is None and grad.reach_carry_turn is False
     merged = merge_tables(presets.preset("auv-fls"), {"descent": "gradient"})
-    assert "reach_horizon" not in merged and merged["w_o"] == 0.3
+    assert "reach_horizon" not in merged and merged["w_o"] == presets.preset("auv-fls")["w_o"]
     same = merge_tables(presets.preset("auv-fls"), {"descent": "reachable", "reach_horizon": 30.0})
     assert same["reach_horizon"] == 30.0 and same["reach_carry_turn"] is True
 
@@ -88,24 +112,27 @@ def test_file_tables_name_the_misplaced_key(table, message):
 
 
 def test_a_scenario_file_uses_a_preset_and_overrides_it_key_by_key():
-    from apfnav.scenarios import load_scenario
-    from apfnav.scenarios.loader import parse_scenario
-
-    base = load_scenario("vertical-3d")
-    assert base.controller_overrides() == presets.preset("auv")
-    text = base.to_toml() if hasattr(base, "to_toml") else None
-    if text is None:
-        pytest.skip("no TOML writer on Scenario")
     import tomllib
 
-    data = tomllib.loads(text)
+    from apfnav.scenarios import load_scenario
+    from apfnav.scenarios.loader import parse_scenario
+    from apfnav.scenarios.toml_writer import dump_toml
+    from apfnav.sim.controllers import potential_config
+    from apfnav.sim.designed import scenario_design
+
+    base = load_scenario("vertical-3d")
+    assert base.controller_overrides() == {}  # no table: the design
+    assert potential_config(base) == scenario_design(base).config
+    data = tomllib.loads(base.to_toml())
     data["controller"] = {"preset": "auv-fls", "w_o": 0.5,
                           "descent": {"kind": "reachable", "horizon": 30.0}}
-    from apfnav.scenarios.toml_writer import dump_toml
-
     s = parse_scenario(dump_toml(data), "mine.toml")
-    kw = s.controller_overrides()
-    assert kw["w_o"] == 0.5 and kw["reach_horizon"] == 30.0 and kw["reach_carry_turn"] is True
+    assert s.controller_overrides() == {"preset": "auv-fls", "w_o": 0.5,
+                                        "descent": "reachable", "reach_horizon": 30.0}
+    c = potential_config(s)
+    assert c.w_o == 0.5 and c.reach_horizon == 30.0
+    assert c.reach_carry_turn is presets.preset("auv-fls")["reach_carry_turn"]
+    assert potential_config(s, {"preset": "paper"}).reach_carry_turn is False  # overrides win
     data["controller"] = {"preset": "nosuch"}
     with pytest.raises(Exception, match="controller preset"):
         parse_scenario(dump_toml(data), "mine.toml")

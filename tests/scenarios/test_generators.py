@@ -300,20 +300,16 @@ def test_fls_sensor_option_same_world_wider_sonar(name):
 
 
 @pytest.mark.parametrize("name", ["sphere_forest", "pillar_field", "seabed_ridges"])
-def test_fls_worlds_carry_the_fls_parameter_set_on_top_of_the_auv_set(name):
-    from apfnav.scenarios.generators import FLS_CONTROLLER
+def test_generated_worlds_carry_no_parameter_set_and_get_the_design(name):
+    """No hand-picked set: the design picks the reachable descent for the sonar fan and the
+    gradient for the three beams; a suite's override still comes last."""
     from apfnav.sim.simulate import make_controller
 
-    auv = load_scenario("vertical-3d").controller_overrides()
     paper = generate(name, 5)
     fls = generate(name, 5, sensor="fls")
-    assert paper.controller_overrides() == auv  # three beams: the AUV set alone
-    assert fls.controller_overrides() == {**auv, **FLS_CONTROLLER}
-    assert FLS_CONTROLLER["descent"] == "reachable" and FLS_CONTROLLER["reach_horizon"] == 65.0
-    # the controller built for the world uses it; a suite's override still comes last
+    assert paper.controller_overrides() == {} and fls.controller_overrides() == {}
     cfg = make_controller("potential", fls).config
     assert (cfg.descent, cfg.reach_carry_turn, cfg.reach_truncate) == ("reachable", True, True)
-    assert cfg.w_o == auv["w_o"]
     back = make_controller("potential", fls, {"descent": "gradient", "body_radius": 0.0}).config
     assert back.descent == "gradient" and back.body_radius == 0.0
     assert make_controller("potential", paper).config.descent == "gradient"

@@ -538,9 +538,10 @@ def test_controller_config_is_the_one_the_simulator_uses(name):
     built = scenario.controller_config()
     assert built == make_controller("potential", scenario).config
     assert built.sensor_range == scenario.sensor.range
-    if scenario.vehicle.model == "auv":  # the vehicle's facts, not the defaults
+    if scenario.vehicle.model == "auv":  # designed from the vehicle, not the defaults
         assert built.sensor_range == 30.0
-        assert built.reaction_distance == pytest.approx(20.8, abs=0.1)
+        # R + L of the identified REMUS (20.8 m turning radius, 2.5 m lag run)
+        assert built.reaction_distance == pytest.approx(23.3, abs=0.1)
     assert scenario.controller_config({"w_o": 0.7}).w_o == 0.7
 
 

@@ -12,6 +12,7 @@ from apfnav.control.registry import ControllerEntry
 from apfnav.errors import ConfigError, InputError
 from apfnav.scenarios import load_scenario
 from apfnav.sim import controllers
+from apfnav.sim.designed import scenario_design
 from apfnav.sim.simulate import CONTROLLERS, make_controller
 
 SCENARIO = {2: "deadlock-2d", 3: "vertical-3d"}
@@ -58,11 +59,13 @@ def test_the_factories_configure_as_make_controller_always_did():
     ctrl = make_controller("potential", sc, {"w_o": 0.5})
     assert isinstance(ctrl, apfnav.AvoidanceController)
     assert ctrl.config.w_o == 0.5 and ctrl.config.sensor_range == sc.sensor.range
-    assert ctrl.config.reaction_distance == pytest.approx(20.8)  # the AUV's hint
+    designed = scenario_design(sc).values  # the design for the AUV and its beams
+    assert ctrl.config.reaction_distance == pytest.approx(designed["reaction_distance"])
     with pytest.raises(ConfigError, match="needs a 3D scenario"):
         make_controller("sequential", load_scenario("deadlock-2d"))
     resolved = controllers.get("potential").resolved_config(sc, {"w_o": 0.5})
-    assert resolved["w_o"] == 0.5 and resolved["reaction_distance"] == pytest.approx(20.8)
+    assert resolved["w_o"] == 0.5
+    assert resolved["reaction_distance"] == pytest.approx(designed["reaction_distance"])
     assert resolved["merge_distance"] is not None  # derived lengths filled in
 
 

@@ -3,7 +3,7 @@
 ``register(app)`` adds both to a :class:`typer.Typer` app (the main ``apfnav`` command);
 ``python -m apfnav.cli.barn barn ...`` runs them stand-alone.
 
-- ``apfnav barn [--worlds 0-299] [--controllers potential,potential-clutter,plain]
+- ``apfnav barn [--worlds 0-299] [--controllers potential,paper,plain]
   [--seeds 0] [--db barn.sqlite] [--workers N] [--dask local|ADDRESS] [--quiet]`` runs the
   BARN worlds through the batch machinery (results store, resume, process pool or Dask)
   and prints the BARN table of the worlds, controllers and seeds asked for;
@@ -38,7 +38,7 @@ from apfnav.errors import ApfnavError, ConfigError
 
 __all__ = ["barn", "barn_report", "main", "parse_seeds", "register"]
 
-_DEFAULT_CONTROLLERS = "potential,potential-clutter,plain"
+_DEFAULT_CONTROLLERS = "potential,paper,plain"
 
 
 def parse_seeds(text: str) -> tuple[int, ...]:
@@ -74,8 +74,9 @@ def barn(
         str,
         typer.Option("--controllers", "-c",
                      help="Comma-separated controller labels: potential (the paper's "
-                          "logic), potential-clutter (with the clutter extensions), plain, "
-                          "or another registered controller or package.module:factory."),
+                          "logic designed for the robot and its LiDAR), paper (the paper's "
+                          "literal logic), plain, or another registered controller or "
+                          "package.module:factory."),
     ] = _DEFAULT_CONTROLLERS,
     seeds: Annotated[
         str, typer.Option("--seeds", help="Seeds of the LiDAR noise: 0, 0-4 or 0,3.")

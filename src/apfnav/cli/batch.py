@@ -11,6 +11,7 @@ results file (the runs already stored stay, and the same command resumes).
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import Annotated, Any
@@ -27,6 +28,7 @@ from apfnav.cli.common import (
     check_results_file,
     error_lines,
     finish_out_dir,
+    print_feasibility,
     run_command,
 )
 from apfnav.errors import ApfnavError
@@ -80,6 +82,16 @@ def run_suite(suite: Any, db: Path, *, workers: int | None, dask: str | None,
     try:
         if workers is not None:
             check_range("--workers", workers, 0, MAX_WORKERS, "an integer")
+        if isinstance(suite, str | os.PathLike):
+            from apfnav.experiments.suites import load_suite
+
+            suite = load_suite(suite)
+        with ResultStore(db):  # a file that is not a results file fails before the warnings
+            pass
+        if hasattr(suite, "scenarios"):
+            print_feasibility(sc for _, sc, _ in suite.scenarios())
+        else:  # a BARN suite: its runs name the scenarios
+            print_feasibility({r.scenario_hash: r.scenario for r in suite.runs()}.values())
         summary = run_batch(suite, db, workers=workers, dask=dask, progress=not quiet)
     except ApfnavError as exc:
         raise fail(exc) from None

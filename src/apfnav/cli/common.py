@@ -295,3 +295,13 @@ def finish_out_dir(out: Path, files: Sequence[Any], command: str,
         print(f"note: {option}: {out}: {len(others)} file(s) there were not written by this "
               f"run and are left as they were; {listed}", file=sys.stderr)
     return manifest
+
+
+def print_feasibility(scenarios: Any) -> None:
+    """Print on stderr, before any run, the feasibility warnings of the design for each
+    distinct vehicle and sensor of ``scenarios`` (:func:`apfnav.sim.designed.
+    design_warnings`): ``warning: <scenario>: <what this sensor cannot serve>``."""
+    from apfnav.sim.designed import design_warnings
+
+    for where, text in design_warnings(scenarios):
+        print(f"warning: {where}: {text}", file=sys.stderr)

@@ -7,6 +7,7 @@
     apfnav run SCENARIO [--controller ...] [--seed N] [--out DIR] [--json]
     apfnav compare SCENARIO [--controllers a,b] [--out DIR]
     apfnav field SCENARIO [--out FILE]       the potential field (Figure 1)
+    apfnav view SCENARIO [--controllers a,b] [--out FILE.html]   the run in the browser
     apfnav reproduce [--out DIR]             the paper's simulations, figures, verdicts
 
 Conventions: results go to stdout, messages and progress to stderr; a user mistake
@@ -35,6 +36,7 @@ from apfnav.cli.common import (
     check_out_dir,
     check_out_file,
     finish_out_dir,
+    print_feasibility,
     run_command,
 )
 from apfnav.control.limits import MAX_SEED
@@ -201,6 +203,27 @@ def _write_run(result: Any, out: Path, dpi: float) -> list[Path]:
     return files
 
 
+def _check_html(path: Path, option: str) -> None:
+    """Before any simulation: plotly importable (else one line naming the ``view``
+    extra) and ``path`` writable."""
+    from apfnav.plots.html import require_plotly
+
+    require_plotly()
+    check_out_file(path, option)
+
+
+def _write_html(results: list[Any], path: Path) -> None:
+    """The browser view of ``results`` (simulated with ``record=True``) to ``path``."""
+    from apfnav.plots.html import write_html
+
+    write_html(results, path)
+    _note(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB; open it in a browser)")
+
+
+HTML_HELP = ("Also write the run as one self-contained interactive HTML page (3D view, "
+             "time slider; opens offline; needs the view extra).")
+
+
 def _version(value: bool) -> None:
     if value:
         print(f"apfnav {__version__}")
@@ -272,16 +295,22 @@ def run_cmd(
         "--json", help="Print the metrics as one JSON object (and nothing else) on stdout.",
     )] = False,
     dpi: Annotated[float, typer.Option(min=10, max=600, help="Figure resolution.")] = 150,
+    html: Annotated[Path | None, typer.Option("--html", help=HTML_HELP)] = None,
 ) -> None:
     """Simulate one scenario with one controller and print its metrics."""
     from apfnav.sim.simulate import simulate
 
     _check_controller(controller)
     sc = _load(scenario)
+    print_feasibility([sc])  # the design's warnings, before any run
     _check_controller(controller, dimension=sc.dimension)
     if out is not None:
         check_out_dir(out)
-    result = simulate(sc, controller, seed)
+    if html is not None:
+        _check_html(html, "--html")
+    result = simulate(sc, controller, seed, record=html is not None)
+    if html is not None:
+        _write_html([result], html)
     if out is not None:
         files = _write_run(result, out, dpi)
         for f in files:
@@ -323,11 +352,13 @@ def compare_cmd(
     out: Annotated[Path | None, typer.Option(
         help="Write compare.png (paths), time.png, energy.png and compare.csv here.")] = None,
     dpi: Annotated[float, typer.Option(min=10, max=600, help="Figure resolution.")] = 150,
+    html: Annotated[Path | None, typer.Option("--html", help=HTML_HELP)] = None,
 ) -> None:
     """Run several controllers on one scenario and compare them."""
     from apfnav.sim.simulate import simulate
 
     sc = _load(scenario)
+    print_feasibility([sc])  # the design's warnings, before any run
     if controllers is None:
         names = ["potential", _default_reference(sc.dimension)]
     else:
@@ -342,8 +373,12 @@ def compare_cmd(
                                      param_hint="'--controllers'")
     if out is not None:
         check_out_dir(out)
-    results = [simulate(sc, n, seed) for n in names]
+    if html is not None:
+        _check_html(html, "--html")
+    results = [simulate(sc, n, seed, record=html is not None) for n in names]
     _stdout().print(_compare_table(results))
+    if html is not None:
+        _write_html(results, html)
     if out is not None:
         from apfnav.experiments.reproduce import ROW_KEYS, result_row
         from apfnav.io import write_rows_csv
@@ -395,6 +430,47 @@ def field_cmd(
     _note(f"wrote {path}")
 
 
+@app.command("view")
+def view_cmd(
+    scenario: Annotated[str, typer.Argument(help="Built-in scenario name or TOML file.")],
+    controllers: Annotated[str, typer.Option(
+        help="Comma-separated controllers: registered names or package.module:factory.",
+    )] = "potential",
+    seed: Annotated[int, typer.Option(
+        min=0, max=MAX_SEED, help="Seed of the sensor's randomness.")] = 0,
+    out: Annotated[Path | None, typer.Option(
+        help="Output page (default: <scenario>.html).")] = None,
+) -> None:
+    r"""Simulate and write one self-contained HTML page to explore the runs in a browser.
+
+    The world in 3D (2D worlds flat), each controller's path and a time slider.
+
+    At each time: the beams, the detections, the stored coordinates, the direction.
+
+    The metrics beside. Opens offline. Needs the view extra: pip install "apfnav\[view]".
+    """
+    from apfnav.sim.simulate import simulate
+
+    names = [c.strip() for c in controllers.split(",") if c.strip()]
+    if not names:
+        raise typer.BadParameter("expected at least one controller name",
+                                 param_hint="'--controllers'")
+    if len(set(names)) != len(names):
+        raise typer.BadParameter(f"controller listed twice in {controllers!r}",
+                                 param_hint="'--controllers'")
+    for n in names:
+        _check_controller(n, "--controllers")
+    sc = _load(scenario)
+    print_feasibility([sc])  # the design's warnings, before any run
+    for n in names:
+        _check_controller(n, "--controllers", sc.dimension)
+    path = out if out is not None else Path(f"{sc.name}.html")
+    _check_html(path, "--out")
+    results = [simulate(sc, n, seed, record=True) for n in names]
+    _stdout().print(_compare_table(results))
+    _write_html(results, path)
+
+
 @app.command("reproduce")
 def reproduce_cmd(
     out: Annotated[Path, typer.Option(help="Output directory.")] = Path("apfnav-results"),
@@ -443,6 +519,9 @@ def _register_extensions() -> None:
     from apfnav.cli.design import register as register_design
 
     register_design(app)
+    from apfnav.cli.tune import register as register_tune
+
+    register_tune(app)
     try:
         from apfnav.cli.barn import register as register_barn
     except ImportError:  # pragma: no cover - the benchmark package is optional

@@ -242,6 +242,12 @@ class ControllerConfig:
     reach_barrier: float = 10.0
     reach_carry_turn: bool = False
     reach_truncate: bool = False
+    sweep_amplitude: float = 0.0
+    sweep_period: float = 20.0
+    guard_distance: float = 0.0
+    guard_radius: float = 20.0
+    guard_delay: float = 0.0
+    guard_clearance: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -334,19 +340,28 @@ class ControllerConfig:
     def file_keys(cls) -> list[str]:
         """The keys of a file's ``[controller]`` table (:func:`flatten_table`)."""
         return [f.name for f in fields(cls) if f.init and f.name not in _GROUPED] + [
-            "descent", "speed"]
+            "descent", "speed", "preset"]
 
     @classmethod
     def from_table(cls, table: Mapping[str, Any]) -> ControllerConfig:
-        """The configuration of a file's ``[controller]`` table (:func:`flatten_table`)."""
-        return cls(**flatten_table(table))
+        """The configuration of a file's ``[controller]`` table (:func:`flatten_table`) on
+        top of the defaults. A table naming a ``preset`` raises :class:`ConfigError`: the
+        preset is the base under the table (:func:`apfnav.presets.preset_config`, or the
+        simulator's :func:`apfnav.sim.controllers.potential_config`)."""
+        kwargs = flatten_table(table)
+        if "preset" in kwargs:
+            raise ConfigError("preset: a table naming a preset is built on that preset: "
+                              "apfnav.presets.preset_config(name, **rest)")
+        return cls(**kwargs)
 
     @classmethod
     def table_kwargs(cls, table: Mapping[str, Any]) -> dict[str, Any]:
-        """A file's ``[controller]`` table as validated keyword arguments (flat names)."""
+        """A file's ``[controller]`` table as validated keyword arguments (flat names; a
+        ``preset`` key, if any, kept as it is: the name of the base under them)."""
         kwargs = flatten_table(table)
+        name = kwargs.pop("preset", None)
         cls(**kwargs)
-        return kwargs
+        return kwargs if name is None else {"preset": name, **kwargs}
 
     @staticmethod
     def key_hint(key: str) -> str | None:
@@ -540,8 +555,9 @@ def nested_table(values: Mapping[str, Any]) -> dict[str, Any]:
 def merge_tables(*tables: Mapping[str, Any]) -> dict[str, Any]:
     """Parameter tables (name -> value) merged, later ones on top, key by key; except that
     a table setting ``descent`` to another kind than the tables below it drops their
-    values of the other descents' parameters (the descent and its settings go
-    together, see :data:`FEATURES`)."""
+    values of the other descents' parameters, and one setting ``speed_clearance = 0``
+    (speed control off) drops their speed control settings (a feature and its settings
+    go together, see :data:`FEATURES`)."""
     out: dict[str, Any] = {}
     for table in tables:
         kind = table.get("descent")
@@ -550,6 +566,9 @@ def merge_tables(*tables: Mapping[str, Any]) -> dict[str, Any]:
                 if feature != kind:
                     for name in FEATURES[feature]:
                         out.pop(name, None)
+        if table.get("speed_clearance") == 0.0:  # speed control off: its settings go too
+            for name in FEATURES["speed"]:
+                out.pop(name, None)
         out.update(table)
     return out
 
@@ -609,6 +628,10 @@ _RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "escape_bias": _COST,
     "escape_growth": (1.0, True, MAX_GROWTH, True),
     "virtual_obstacle_gain": _COST,
+    "sweep_amplitude": (0.0, True, 0.5 * math.pi, True),
+    "sweep_period": (0.0, False, MAX_DURATION, True),
+    "guard_distance": _CLEARANCE,
+    "guard_delay": _CLEARANCE,
 }
 
 

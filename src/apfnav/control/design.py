@@ -42,11 +42,11 @@ __all__ = ["FREE_CONSTANTS", "Design", "design"]
 
 FREE_CONSTANTS: Mapping[str, float] = MappingProxyType({
     # Balance distance of one stored coordinate (where its push equals the far goal's
-    # pull) as a fraction of a turner's reaction distance R + L. Seeded from preset `auv`:
-    # sqrt(w_o = 0.3) * 20.8 m = 11.39 m, over R + L = 20.8 + 2.51 m of the REMUS profile.
+    # pull) as a fraction of a turner's reaction distance R + L. Seeded from apfnav 0.1's
+    # AUV set: sqrt(0.3) * 20.8 m = 11.39 m, over R + L = 20.8 + 2.51 m of the REMUS profile.
     "balance_fraction": 0.489,
     # braking_factor of a vehicle that cannot stop: the fraction of a braking push kept
-    # (the rest steers). Seeded from preset `auv` (REMUS, minimum speed 1.2 m/s): 0.6.
+    # (the rest steers). Seeded from apfnav 0.1's AUV set (REMUS, minimum speed 1.2 m/s): 0.6.
     "braking_no_stop": 0.6,
     # near_goal_distance of a vehicle that cannot stop, in turning radii: inside it the
     # goal's pull grows so the vehicle does not graze past and loop back. Preset `auv`:
@@ -59,20 +59,39 @@ FREE_CONSTANTS: Mapping[str, float] = MappingProxyType({
     # longer) run their full distance. Seeded from the default 30 s of preset
     # `point-robot` (4 m, doubling, 1 m/s: the 4th escape needs 32 s).
     "escape_repeats": 4.0,
-    # escape_growth of a vehicle that stops and turns on the spot: preset `point-robot`'s
+    # escape_growth of a vehicle that stops and turns on the spot: apfnav 0.1's point-robot set's
     # doubling (the standard search for an unknown distance). A turner keeps the
-    # default 1.5, on which preset `auv` was chosen.
+    # default 1.5, on which the 0.1 AUV set was chosen.
     "escape_growth_spot": 2.0,
     # deadlock_window is at least the time to run this many sensor ranges at cruise
-    # speed. Seeded from preset `point-robot`: 10 s at 1 m/s with an 8 m sensor.
+    # speed. Seeded from the 0.1 point-robot set: 10 s at 1 m/s with an 8 m sensor.
     "window_ranges": 1.25,
     # Speed control (a vehicle that can stop and has a heading lag): full speed needs this
     # many times D_w of free way ahead (speed_clearance; slow_clearance is D_w itself).
-    # Seeded near preset `barn-clutter` (1.5 m for the unicycle's D_w = 0.69 m).
+    # Seeded near the 0.1 BARN clutter set (1.5 m for the unicycle's D_w = 0.69 m).
     "speed_clearance_factor": 2.0,
     # Smallest commanded speed fraction of a vehicle that can stop (preset
-    # `barn-clutter`: 0.02); a vehicle that cannot stop gets its lowest speed / cruise.
+    # 0.1 clutter set: 0.02); a vehicle that cannot stop gets its lowest speed / cruise.
     "min_speed_stop": 0.02,
+    # --- the scan rule: a vehicle that stops and turns on the spot with a dense planar
+    # scan (_scan_rule). Fitted on the training worlds of
+    # benchmarks/suites/design-training-2d.toml (generator blocks 910-913: the BARN-class
+    # unicycle and LiDAR in random circles and polygons), never on BARN.
+    # merge_distance in hull radii: a stored coordinate is off the surface it stands for
+    # by at most this, so a passage keeps its width to within a fraction of the hull.
+    "scan_merge_hulls": 0.5,
+    # Balance clearance in hull radii: an obstacle as wide as the hull (2h / merge_distance
+    # coordinates) pushes as hard as the far goal pulls at this hull clearance.
+    "scan_balance_hulls": 1.0,
+    # influence_distance in turn-away distances D_w = L + h (the paper's 1.5, of the
+    # sensor range there, applied to the distance the vehicle needs to stop and turn).
+    "scan_influence_walls": 1.5,
+    # forget_distance in influence distances: a passed coordinate is kept until the
+    # vehicle is this many influences beyond it.
+    "scan_forget_influences": 2.0,
+    # deadlock_window: the time to go this many times round an obstacle at the influence
+    # distance (2 pi x influence / v each), plus the heading lag.
+    "scan_window_turns": 1.0,
 })
 """The free constants of the method, name -> value (dimensionless). Seeded from today's
 presets (see the comments); to be fitted on training worlds. Everything else follows
@@ -86,7 +105,8 @@ _ORDER = ("sensor_range", "reaction_distance", "w_o", "w_d", "influence_distance
           "deadlock_window", "min_progress", "escape_distance", "escape_growth",
           "escape_duration", "body_radius", "descent", "reach_horizon", "reach_delay",
           "reach_clearance", "reach_carry_turn", "reach_truncate", "speed_clearance",
-          "slow_clearance", "min_speed")
+          "slow_clearance", "min_speed", "repulsion_law", "capacity", "memory_relevance",
+          "lookahead")
 
 
 @dataclass(frozen=True)
@@ -286,6 +306,9 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
                   else f"cannot slow below {lowest:.0%} of cruise: it would shorten the "
                        f"{d_w:.1f} m turn-away by {(1 - lowest) * big_l:.1f} m only")
         put("speed_clearance", 0.0, f"off: {reason}")
+    scan = _dense_scan(vehicle, sensor)
+    if scan is not None:
+        _scan_rule(put, vehicle, d_w, c, scan)
     values = {k: _clean(vals[k]) for k in _ORDER if k in vals}
     reasons = {k: why[k] for k in values}
     try:
@@ -299,6 +322,102 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
     return Design(config=config, values=MappingProxyType(values),
                   reasons=MappingProxyType(reasons), feasibility=feas,
                   warnings=tuple(warnings), vehicle=vehicle, sensor=sensor)
+
+
+def _dense_scan(vehicle: VehicleProfile, sensor: SensorProfile) -> str | None:
+    """Why the scan rule applies (a reason's opening), or None when it does not: a 2D
+    vehicle that stops and turns on the spot, with a planar scan (a lidar) whose rays are
+    closer together than the hull's diameter even at the sensor's full range
+    (``S x step <= 2h``: every obstacle the hull could not pass between returns a ray,
+    as far as the sensor sees, and a near one returns many)."""
+    step = sensor.angular_step
+    if (not (vehicle.can_stop and vehicle.can_turn_on_spot) or vehicle.dimension != 2
+            or step is None):
+        return None
+    spacing = sensor.range * step
+    if spacing > 2.0 * vehicle.hull_radius:
+        return None
+    return (f"stops and turns on the spot, with a dense planar scan ({sensor.rays} rays "
+            f"over {sensor.fov_deg:g} deg: {spacing:.2f} m apart at the {sensor.range:g} m "
+            f"range, under the hull's diameter {2 * vehicle.hull_radius:.2f} m)")
+
+
+def _scan_rule(put: Any, vehicle: VehicleProfile, d_w: float, c: Mapping[str, float],
+               scan: str) -> None:
+    """The lengths and features of a vehicle that stops and turns on the spot with a
+    dense planar scan (:func:`_dense_scan`), replacing those of the general spot rule.
+
+    The paper's fractions of the sensor range suit a sensor that sees a few points per
+    obstacle over a range comparable to the gaps; a dense scan returns every obstacle's
+    outline, many points each, out to a range that may be many times the space the
+    vehicle moves in. The lengths then follow the vehicle: its turn-away distance
+    ``D_w = L + h`` (m) and hull radius ``h`` (m); the weight follows the points one
+    obstacle returns (``2h / merge_distance`` on a hull's width). Units: m, s.
+    """
+    h, v, lag = vehicle.hull_radius, vehicle.speed, vehicle.heading_lag
+    influence = c["scan_influence_walls"] * d_w
+    merge = c["scan_merge_hulls"] * h
+    reach = influence - h  # the clearance law's s_0
+    s_b = min(c["scan_balance_hulls"] * h, 0.5 * reach)
+    points = 2.0 * h / merge
+    weight = s_b * s_b / (points * (1.0 / s_b - 1.0 / reach))  # W, m^2
+    put("repulsion_law", "clearance",
+        f"{scan}: the push grows as the hull's clearance closes (it sees the surface, not "
+        "a centre) and vanishes at the influence distance, however many points lie beyond")
+    put("body_radius", h, f"the hull radius, {h:g} m (the clearance law's hull)")
+    put("reaction_distance", d_w,
+        f"dense scan: the turn-away distance D_w = L + h = {d_w:.2f} m, not a fraction of "
+        "the range (the weight's unit only; w_o sets the push)")
+    put("influence_distance", influence,
+        f"dense scan: {c['scan_influence_walls']:g} x D_w = {influence:.2f} m (the paper's "
+        "factor on the distance the vehicle needs to stop and turn, not on the range)")
+    put("merge_distance", merge,
+        f"dense scan: {c['scan_merge_hulls']:g} x h = {merge:.2f} m: a stored coordinate is "
+        "that close to the surface it stands for, so a passage keeps its width")
+    put("w_o", weight / (d_w * d_w),
+        f"dense scan: a hull-wide obstacle ({points:.1f} coordinates merge_distance apart) "
+        f"balances the goal's pull at a hull clearance of {s_b:.2f} m "
+        f"({c['scan_balance_hulls']:g} x h): W = s_b^2 / (n (1/s_b - 1/s_0)) = "
+        f"{weight:.3g} m^2, over reaction_distance^2")
+    cap = min(max(math.ceil(math.pi * (influence / merge) ** 2), 64), 4096)
+    put("capacity", cap,
+        f"dense scan: a disc of the influence distance holds at most pi (influence / merge)^2"
+        f" = {cap} coordinates merge_distance apart: all that can push is kept")
+    put("memory_relevance", "distance",
+        "dense scan: a full memory drops the farthest first (only what lies within the "
+        "influence pushes)")
+    put("approach_gain", 0.0, "stops and turns at once: the rise would only steepen a "
+                              "gap's walls into a barrier (preset point-robot)")
+    put("path_halfwidth", influence,
+        f"dense scan: the influence distance {influence:.2f} m (nothing farther pushes)")
+    put("near_goal_distance", influence,
+        f"dense scan: the influence distance {influence:.2f} m: the goal's pull is "
+        "unscaled where obstacles push")
+    forget = c["scan_forget_influences"] * influence
+    put("forget_distance", forget,
+        f"dense scan: {c['scan_forget_influences']:g} x influence = {forget:.2f} m behind")
+    put("pin_radius", influence,
+        f"dense scan: the influence distance {influence:.2f} m: what pushes is kept during "
+        "an escape")
+    window = c["scan_window_turns"] * 2.0 * math.pi * influence / v + lag
+    put("deadlock_window", window,
+        f"dense scan: {c['scan_window_turns']:g} x once round an obstacle at the influence "
+        f"(2 pi x {influence:.2f} m at {v:g} m/s) plus the lag {lag:.2f} s = {window:.2f} s")
+    put("escape_distance", influence,
+        f"dense scan: the influence distance {influence:.2f} m (out of the obstacles' "
+        "reach), doubling")
+    growth = c["escape_growth_spot"]
+    n = c["escape_repeats"]
+    duration = influence * growth ** (n - 1.0) / v + lag
+    put("escape_duration", duration,
+        f"the {n:g}th escape in a row ({influence:.2f} x {growth:g}^{n - 1:g} m) at v, plus "
+        "the lag")
+    put("descent", "lookahead",
+        f"{scan}: the scan shows which directions are free; a vehicle that turns on the "
+        "spot can take the one whose step ends lowest at once")
+    put("lookahead", d_w,
+        f"dense scan: a step of D_w = {d_w:.2f} m, the distance run before a turn bites "
+        "and the hull clears")
 
 
 def _constants(given: Mapping[str, float] | None) -> dict[str, float]:

@@ -30,7 +30,7 @@ from typing import Any
 
 from apfnav.errors import ConfigError, unknown_names
 
-__all__ = ["SensorProfile", "VehicleProfile"]
+__all__ = ["NAMED_VEHICLES", "SensorProfile", "VehicleProfile", "fls_beams_deg"]
 
 # Physical ranges: generous bounds that catch unit mistakes (deg for rad, mm for m),
 # not a judgement on any real vehicle.
@@ -244,8 +244,46 @@ PAPER_BEAMS_DEG: tuple[tuple[float, float], ...] = ((0.0, 0.0), (30.0, -30.0), (
 #: horizontal fan every 5 deg in three rows 8 deg apart.
 FLS_AZIMUTHS_DEG: tuple[float, ...] = tuple(float(a) for a in range(-60, 61, 5))
 FLS_ELEVATIONS_DEG: tuple[float, ...] = (-8.0, 0.0, 8.0)
+#: Width (deg) and azimuths per row of that fan: the defaults of :func:`fls_beams_deg`.
+FLS_FAN_WIDTH_DEG = 120.0
+FLS_FAN_BEAMS = 25
+#: Bounds of the fan: width in (0, 180] deg, 2 to 300 azimuths per row (3 rows).
+FLS_MAX_FAN_WIDTH_DEG = 180.0
+FLS_MIN_FAN_BEAMS = 2
+FLS_MAX_FAN_BEAMS = 300
+
+
+def fls_beams_deg(fan_width_deg: float = FLS_FAN_WIDTH_DEG,
+                  fan_beams: int = FLS_FAN_BEAMS) -> tuple[tuple[float, float], ...]:
+    """The beams of the forward-looking multibeam sonar, ``(azimuth, elevation)`` in deg
+    (body frame: azimuth from the bow towards port, elevation up): the paper's two oblique
+    beams (``PAPER_BEAMS_DEG`` not looking straight ahead), then for each elevation of
+    ``FLS_ELEVATIONS_DEG`` a row of ``fan_beams`` azimuths spread evenly over
+    ``fan_width_deg`` centred on the bow (``-w/2 + i w / (n - 1)``). The defaults (120
+    deg, 25 beams per row: every 5 deg) give the 77 beams of the generators' ``sensor =
+    "fls"`` and of a scenario's ``[sensor] model = "fls"``, the same floats.
+
+    Raises:
+        ConfigError: ``fan_width_deg`` outside (0, 180] or ``fan_beams`` not an integer
+            in [2, 300].
+    """
+    width = _number("SensorProfile", "fan_width_deg", fan_width_deg, 0.0,
+                    FLS_MAX_FAN_WIDTH_DEG, "deg", open_low=True)
+    if (isinstance(fan_beams, bool) or not isinstance(fan_beams, int)
+            or not FLS_MIN_FAN_BEAMS <= fan_beams <= FLS_MAX_FAN_BEAMS):
+        raise ConfigError(f"SensorProfile.fan_beams: expected an integer in "
+                          f"[{FLS_MIN_FAN_BEAMS}, {FLS_MAX_FAN_BEAMS}], got {fan_beams!r}")
+    half, step = 0.5 * width, width / (fan_beams - 1)
+    azimuths = tuple(-half + i * step for i in range(fan_beams))
+    oblique = tuple(b for b in PAPER_BEAMS_DEG if b[1] != 0.0)
+    return oblique + tuple((a, e) for e in FLS_ELEVATIONS_DEG for a in azimuths)
+
 
 _KINDS = ("beams", "omni", "lidar")
+LIDAR_RAYS = 720
+"""Rays of a lidar profile that does not say (the simulator's LidarSensor default)."""
+MAX_RAYS = 100_000
+"""Most rays of a lidar profile."""
 LEVEL_TOLERANCE_DEG = 1.0
 """A beam within this many degrees of the horizontal looks ahead at cruise depth."""
 
@@ -265,6 +303,10 @@ class SensorProfile:
             heading, 2D).
         fov_deg: field of view of a lidar, deg, in (0, 360] (default 270, the simulator's
             :class:`~apfnav.sim.sensors.LidarSensor`); lidar only.
+        rays: number of rays of a lidar's scan, an integer in [1, 100000] (default 720,
+            the simulator's :class:`~apfnav.sim.sensors.LidarSensor`, a Hokuyo UTM-30LX
+            class scanner); lidar only. It sets the angular step
+            (:attr:`angular_step`): how densely the scan samples an obstacle's outline.
 
     Examples::
 
@@ -273,12 +315,14 @@ class SensorProfile:
         SensorProfile.forward_looking(range=30)    # the FLS fan of the generators
         SensorProfile(range=30, kind="omni")
         SensorProfile(range=30, kind="lidar", fov_deg=270)
+        SensorProfile(range=30, kind="lidar", fov_deg=270, rays=720)  # the same
     """
 
     range: float
     beams_deg: tuple[tuple[float, float], ...] = ()
     kind: str | None = None
     fov_deg: float | None = None
+    rays: int | None = None
 
     def __post_init__(self) -> None:
         o = "SensorProfile"
@@ -317,6 +361,15 @@ class SensorProfile:
         elif self.fov_deg is not None:
             raise ConfigError(f"{o}.fov_deg: only kind='lidar' takes a field of view, "
                               f"not {kind!r}")
+        if kind == "lidar":
+            rays = LIDAR_RAYS if self.rays is None else self.rays
+            if (isinstance(rays, bool) or not isinstance(rays, int)
+                    or not 1 <= rays <= MAX_RAYS):
+                raise ConfigError(f"{o}.rays: expected an integer in [1, {MAX_RAYS}], "
+                                  f"got {rays!r}")
+            set_(self, "rays", int(rays))
+        elif self.rays is not None:
+            raise ConfigError(f"{o}.rays: only kind='lidar' takes a ray count, not {kind!r}")
 
     # ------------------------------------------------------------------ presets
     @classmethod
@@ -326,13 +379,13 @@ class SensorProfile:
         return cls(range=range, beams_deg=PAPER_BEAMS_DEG)
 
     @classmethod
-    def forward_looking(cls, range: float = 30.0) -> SensorProfile:
-        """The forward-looking multibeam sonar the scenario generators build for
-        ``sensor = "fls"``: the paper's two oblique beams, then a fan of azimuths -60 to
-        60 deg every 5 deg in rows at elevations -8, 0 and 8 deg (77 beams)."""
-        oblique = tuple(b for b in PAPER_BEAMS_DEG if b[1] != 0.0)
-        fan = tuple((a, e) for e in FLS_ELEVATIONS_DEG for a in FLS_AZIMUTHS_DEG)
-        return cls(range=range, beams_deg=oblique + fan)
+    def forward_looking(cls, range: float = 30.0, fan_width_deg: float = FLS_FAN_WIDTH_DEG,
+                        fan_beams: int = FLS_FAN_BEAMS) -> SensorProfile:
+        """The forward-looking multibeam sonar of a scenario's ``[sensor] model = "fls"``
+        and of the generators' ``sensor = "fls"`` (:func:`fls_beams_deg`): the paper's two
+        oblique beams, then a fan of ``fan_beams`` azimuths over ``fan_width_deg`` (default
+        -60 to 60 deg every 5 deg) in rows at elevations -8, 0 and 8 deg (77 beams)."""
+        return cls(range=range, beams_deg=fls_beams_deg(fan_width_deg, fan_beams))
 
     # ------------------------------------------------------------------ derived facts
     @property
@@ -362,6 +415,20 @@ class SensorProfile:
         return max(abs(a) for a in self.azimuths)
 
     @property
+    def angular_step(self) -> float | None:
+        """Angle between neighbouring rays of a lidar's scan, rad: ``fov / (rays - 1)``
+        (the rays span the field of view end to end), ``2 pi / rays`` for a full circle,
+        the field of view itself for a single ray; None for other kinds."""
+        if self.kind != "lidar":
+            return None
+        fov = math.radians(self.fov_deg)
+        if self.rays == 1:
+            return fov
+        if self.fov_deg >= 360.0 - 1e-9:
+            return 2.0 * math.pi / self.rays
+        return fov / (self.rays - 1)
+
+    @property
     def looks_ahead(self) -> bool:
         """True when something looks forward at the vehicle's own depth: a beam within
         ``LEVEL_TOLERANCE_DEG`` (1 deg) of the horizontal and less than 90 deg off the
@@ -386,3 +453,29 @@ class SensorProfile:
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+# --------------------------------------------------------------------------- named vehicles
+
+NAMED_VEHICLES: dict[str, VehicleProfile] = {
+    # the simulator's REMUS 100 class AUV (Fossen's MSS parameters, model "auv", 1.5 m/s),
+    # as identified by apfnav.sim.identify.identify("auv") (tests/sim check they agree)
+    "remus100": VehicleProfile(
+        speed=1.5116, speed_range=(1.2, 2.5006), turn_radius=20.793,
+        nomoto_time_constant=1.3991, heading_lag=1.6606, overshoot=0.0037635,
+        hull_radius=0.5, dimension=3, can_stop=False, can_turn_on_spot=False,
+        nomoto_gain=0.27705, max_pitch=0.37342, max_climb_rate=0.50264),
+    # the ideal point robot of the paper's 2D simulation (deadlock-2d: 1 m/s, 0.3 m)
+    "point": VehicleProfile(
+        speed=1.0, speed_range=(0.0, 1.0), turn_radius=0.0, nomoto_time_constant=0.0,
+        heading_lag=0.0, overshoot=0.0, hull_radius=0.3, dimension=2, can_stop=True,
+        can_turn_on_spot=True),
+    # BARN's ground robot (Jackal class unicycle, 2 m/s, 2 rad/s, 0.22 m disc), as
+    # identified by identify("unicycle")
+    "jackal": VehicleProfile(
+        speed=2.0, speed_range=(0.0, 2.0), turn_radius=0.0, nomoto_time_constant=0.17004,
+        heading_lag=0.23480, overshoot=0.0, hull_radius=0.22, dimension=2, can_stop=True,
+        can_turn_on_spot=True),
+}
+"""Vehicle profiles by name (see the comments): what the named presets of
+:mod:`apfnav.control.presets` are designed for."""

@@ -149,9 +149,11 @@ def plot_paths_3d(results: Sequence[Any], path: Any = None, *, title: str | None
     ax.view_init(elev=elev, azim=azim)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MaxNLocator(5))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
+    # the labels sit beyond the tick labels (mplot3d's default pad puts a long axis's
+    # label on its middle tick)
+    ax.set_xlabel("x [m]", labelpad=30)
+    ax.set_ylabel("y [m]", labelpad=10)
+    ax.set_zlabel("z [m]", labelpad=8)
     ax.set_title(title or f"{sc.name}: 3D view", fontsize=11)
     ax.legend(handles=handles, loc="upper left", fontsize=8)
     return style.finish(fig, path, dpi)

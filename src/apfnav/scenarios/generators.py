@@ -16,9 +16,15 @@ tables are copied from the built-in scenario of the same kind (``vertical-3d`` f
 AUV worlds, ``deadlock-2d`` for the 2D point-robot worlds), so suites use the vehicle and
 sensor of the paper's scenarios; the 3D parameter ``sensor = "fls"`` replaces the paper's
 forward beam by a forward-looking multibeam sonar (:data:`FLS_AZIMUTHS_DEG` x
-:data:`FLS_ELEVATIONS_DEG`), keeping its oblique beams and range, and puts the parameter
-set of that vehicle, :data:`FLS_CONTROLLER`, on top of the AUV's ``[controller]`` table
-(a suite's controller overrides still come last). The run's ``duration`` is
+:data:`FLS_ELEVATIONS_DEG`), keeping its oblique beams and range: the world's ``[sensor]``
+is ``model = "fls"``, the named sensor kind with the same 77 beams. The other 3D
+variant parameters (``vehicle``, ``speed``, ``fin_max_deg``, ``autopilot_speed``,
+``cross_current``, ``course_compensation``, ``sensor_range``, ``variant``; see
+:func:`_variant`) change the vehicle and the sensor, never the obstacles of a seed, and
+add nothing to the world at their defaults. No world carries
+hand-picked controller parameters: the design for its vehicle and sensor is the default
+(:func:`apfnav.sim.designed.scenario_design`; with the sonar fan it picks the reachable
+descent). The run's ``duration`` is
 ``min(max_duration, time_factor * distance / speed)``.
 
 Frame: the start is at the origin (3D: at ``z = -depth``, the cruise depth), heading
@@ -52,14 +58,13 @@ import copy
 import difflib
 import functools
 import math
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
-from apfnav.control.presets import preset_difference
 from apfnav.errors import ConfigError
 from apfnav.scenarios import bounds as lim
 from apfnav.scenarios.loader import load_scenario
@@ -67,11 +72,11 @@ from apfnav.scenarios.schema import Scenario
 
 __all__ = [
     "FLS_AZIMUTHS_DEG",
-    "FLS_CONTROLLER",
     "FLS_ELEVATIONS_DEG",
     "GENERATORS",
     "MAX_ATTEMPTS",
     "SURFACE_CLEARANCE",
+    "WALL_FAMILIES",
     "Generator",
     "Param",
     "generate",
@@ -231,7 +236,8 @@ def has_route(
 class Param:
     """One generator parameter: default, type, range and a one-line help text.
 
-    ``kind`` is ``float`` (an int is accepted), ``int`` or ``str`` (one of ``choices``);
+    ``kind`` is ``float`` (an int is accepted), ``int``, ``bool`` or ``str`` (one of
+    ``choices``, when given);
     ``lo`` / ``hi`` are inclusive bounds unless ``lo_open`` / ``hi_open``; a bound not
     given is :data:`~apfnav.scenarios.bounds.MAX_GENERATOR_VALUE` (``-`` that below).
     """
@@ -247,6 +253,8 @@ class Param:
 
     def problem(self, value: Any) -> str | None:
         """Why ``value`` is not acceptable, or None."""
+        if self.kind is bool:
+            return None if isinstance(value, bool) else f"expected true or false, {_got(value)}"
         if self.kind is str:
             if not isinstance(value, str):
                 return f"expected a string, {_got(value)}"
@@ -315,6 +323,31 @@ _COMMON_3D: dict[str, Param] = {
         kind=str,
         choices=("beams", "fls"),
     ),
+    # vehicle and sensor variants (the transfer suite): the defaults are vertical-3d's
+    # vehicle and sensor, and a parameter left at its default changes nothing in the world
+    "vehicle": Param(
+        "auv",
+        'REMUS 100 parameter set: "auv" (Fossen 2021 / MSS, vertical-3d\'s) or '
+        '"auv-prestero" (Prestero 2001)',
+        kind=str,
+        choices=("auv", "auv-prestero"),
+    ),
+    "speed": Param(1.5, "cruise speed through the water, m/s (both AUVs: 1.2 to 2.4)",
+                   lo=1.2, hi=2.4),
+    "fin_max_deg": Param(15.0, "rudder and stern-plane limit, deg", lo=10.0, hi=25.0),
+    "autopilot_speed": Param(
+        1.0, "response factor of the heading and pitch autopilot (1: the tuned one)",
+        lo=0.5, hi=2.0),
+    "cross_current": Param(
+        0.0, "steady current across the track (+y, to the left of it), fraction of the "
+        "cruise speed", lo=-0.2, hi=0.2),
+    "course_compensation": Param(
+        True, "with a current, the autopilot steers the course over ground (crab angle)",
+        kind=bool),
+    "sensor_range": Param(30.0, "sonar range, m", lo=10.0, hi=100.0),
+    "variant": Param(
+        "", "a label of the variant, put in the scenario names (<generator>-<variant>-<seed>"
+        "): letters, digits, '_', '-', '.'; empty: none", kind=str),
 }
 
 _COMMON_2D: dict[str, Param] = {
@@ -323,7 +356,44 @@ _COMMON_2D: dict[str, Param] = {
     "time_factor": Param(3.0, "duration = time_factor * distance / speed (capped)", lo=1.0),
     "max_duration": _positive(150.0, "cap of the run duration, s"),
     "noise_std": _nonneg(0.0, "sensor range noise standard deviation, m"),
+    # vehicle and sensor variants (see _variant_2d): the defaults are deadlock-2d's point
+    # robot and all-round sensor, and a parameter left at its default changes nothing
+    "vehicle": Param(
+        "point",
+        'robot: "point" (deadlock-2d\'s ideal point robot, 1 m/s, 0.3 m) or "unicycle" '
+        "(BARN's Jackal-class robot: 2 m/s, 0.22 m disc, turns on the spot; with BARN's "
+        "time step 0.05 s and controller rate 20 Hz)",
+        kind=str,
+        choices=("point", "unicycle"),
+    ),
+    "sensor": Param(
+        "omni",
+        'sensor: "omni" (deadlock-2d\'s all-round sensor) or "lidar" (a planar scan '
+        "centred on the heading, BARN's by default: fov_deg 270, rays 720)",
+        kind=str,
+        choices=("omni", "lidar"),
+    ),
+    "sensor_range": Param(8.0, "sensor range, m (deadlock-2d's 8 m; BARN's LiDAR: 30 m)",
+                          lo=1.0, hi=100.0),
+    "fov_deg": Param(270.0, "field of view of the lidar, deg (lidar only)", lo=1.0,
+                     hi=360.0),
+    "rays": Param(0, "rays of the scan; 0: the sensor's own (omni: deadlock-2d's 72, lidar: "
+                     "720)", kind=int, lo=0, hi=100_000),
+    "variant": Param(
+        "", "a label of the variant, put in the scenario names (<generator>-<variant>-<seed>"
+        "): letters, digits, '_', '-', '.'; empty: none", kind=str),
 }
+
+UNICYCLE_SPEED = 2.0
+"""Speed of the 2D ``vehicle = "unicycle"`` variant, m/s (BARN's ``TOP_SPEED``)."""
+UNICYCLE_RADIUS = 0.22
+"""Hull radius of the 2D ``vehicle = "unicycle"`` variant, m (BARN's ``ROBOT_RADIUS``)."""
+UNICYCLE_DT = 0.05
+"""Time step of the ``unicycle`` variant's worlds, s (BARN's scenarios)."""
+UNICYCLE_RATE = 20.0
+"""Controller rate of the ``unicycle`` variant's worlds, Hz (BARN's scenarios)."""
+LIDAR_RAYS = 720
+"""Rays of the 2D ``sensor = "lidar"`` variant when ``rays`` is 0 (BARN's LiDAR)."""
 
 
 def _size_problems(gen: Generator, p: Mapping[str, Any]) -> list[tuple[str, str]]:
@@ -360,15 +430,36 @@ def _range_problem(p: Mapping[str, Any], low: str, high: str) -> list[tuple[str,
     return []
 
 
+_VARIANT = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+
+
+def _check_label(p: Mapping[str, Any]) -> list[tuple[str, str]]:
+    label = p.get("variant", "")
+    if label and (len(label) > 64 or not _VARIANT.match(label)):
+        return [("variant", "expected at most 64 letters, digits, '_', '-' or '.' "
+                            f"(starting with a letter or digit), got {label!r}")]
+    return []
+
+
+def _check_2d(p: Mapping[str, Any]) -> list[tuple[str, str]]:
+    out = _check_label(p)
+    if p["sensor"] != "lidar" and p["fov_deg"] != 270.0:
+        out.append(("fov_deg", f"only sensor = \"lidar\" has a field of view, got "
+                               f"sensor = {p['sensor']!r}"))
+    return out
+
+
 def _check_3d(p: Mapping[str, Any]) -> list[tuple[str, str]]:
+    out: list[tuple[str, str]] = []
     if p["seabed_depth"] < p["depth"] + 5.0:
-        return [
+        out.append(
             (
                 "seabed_depth",
                 f"seabed_depth ({p['seabed_depth']:g}) must be >= depth + 5 ({p['depth'] + 5.0:g})",
             )
-        ]
-    return []
+        )
+    out += _check_label(p)
+    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -426,7 +517,7 @@ class Generator:
         if out:
             return out
         full = self.resolve_defaults(params)
-        checks = [_check_3d] if self.dimension == 3 else []
+        checks = [_check_3d] if self.dimension == 3 else [_check_2d]
         if self._cross is not None:
             checks.append(self._cross)
         for check in checks:
@@ -459,8 +550,8 @@ class Generator:
         seed = int(seed)
         p = self.resolve(params)
         base = _base(self.dimension)
-        speed = float(base["vehicle"]["speed"])
-        radius = float(base["vehicle"].get("radius", 0.5))
+        speed = float(p.get("speed", base["vehicle"]["speed"]))
+        radius = _radius(p, self.dimension)
         start, goal = _endpoints(self.dimension, p)
         for attempt in range(MAX_ATTEMPTS):
             rng = np.random.default_rng(seed if attempt == 0 else [seed, attempt])
@@ -534,15 +625,19 @@ def _assemble(
     speed: float,
 ) -> dict[str, Any]:
     given = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in p.items())
+    if gen.dimension == 2:
+        vehicle, sensor = _variant_2d(p, base["vehicle"], base["sensor"])
+        if vehicle["model"] == "unicycle":
+            base = {**base, "dt": UNICYCLE_DT, "controller_rate": UNICYCLE_RATE}
+    else:
+        vehicle, sensor = _variant(p, base["vehicle"], base["sensor"])
+    speed = float(vehicle["speed"])
     duration = min(p["max_duration"], p["time_factor"] * p["distance"] / speed)
-    sensor = dict(base["sensor"])
-    fls = p.get("sensor") == "fls"
-    if fls:
-        sensor["beams"] = _fls_beams(sensor["beams"])
     if p["noise_std"] > 0:
         sensor["noise_std"] = p["noise_std"]
+    label = p.get("variant", "")
     data: dict[str, Any] = {
-        "name": f"{gen.name}-{seed}",
+        "name": f"{gen.name}-{label}-{seed}" if label else f"{gen.name}-{seed}",
         "description": f"generated: {gen.name}(seed={seed}, {given})",
         "dimension": gen.dimension,
         "dt": base["dt"],
@@ -550,36 +645,104 @@ def _assemble(
         "controller_rate": base.get("controller_rate", 10.0),
         "start": {"position": start, "heading_deg": 0.0},
         "goal": {"position": goal, "radius": base["goal_radius"]},
-        "vehicle": base["vehicle"],
+        "vehicle": vehicle,
         "sensor": sensor,
         "obstacles": obstacles,
     }
     for section in ("controller", "sequential"):
         if section in base:
             data[section] = base[section]
-    if fls:
-        data["controller"] = {**data.get("controller", {}), "preset": "auv-fls"}
     return data
+
+
+def _variant(p: Mapping[str, Any], vehicle: dict[str, Any], sensor: dict[str, Any]
+             ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The ``[vehicle]`` and ``[sensor]`` tables of a 3D world: copies of the base's with
+    the variant parameters applied. A parameter at the base's value adds no key, so a
+    world generated without them is the one generated before they existed (same tables,
+    same scenario hash). 2D generators use :func:`_variant_2d` instead (given a 2D
+    parameter set, this returns the tables copied unchanged).
+
+    ``sensor = "fls"`` makes the ``[sensor]`` table ``model = "fls"`` (the forward-looking
+    fan of :func:`apfnav.control.profiles.fls_beams_deg`, which builds the same 77 beams
+    as :func:`_fls_beams` did for the generators before it was a sensor kind); the range
+    is ``sensor_range``. ``cross_current`` is a current of ``cross_current * speed`` m/s
+    towards +y (across the track, which is the x axis).
+    """
+    vehicle, sensor = dict(vehicle), dict(sensor)
+    if "vehicle" not in p:  # a 2D generator
+        return vehicle, sensor
+    if p["vehicle"] != vehicle.get("preset", "auv"):
+        vehicle["preset"] = p["vehicle"]
+    if p["speed"] != float(vehicle["speed"]):
+        vehicle["speed"] = p["speed"]
+    if p["fin_max_deg"] != float(vehicle.get("fin_max_deg", 15.0)):
+        vehicle["fin_max_deg"] = p["fin_max_deg"]
+    if p["autopilot_speed"] != float(vehicle.get("autopilot_speed", 1.0)):
+        vehicle["autopilot_speed"] = p["autopilot_speed"]
+    if p["cross_current"] != 0.0:
+        vehicle["current"] = [0.0, _r(p["cross_current"] * p["speed"]), 0.0]
+        if not p["course_compensation"]:
+            vehicle["course_compensation"] = False
+    if p["sensor"] == "fls":
+        sensor.pop("beams", None)
+        sensor["model"] = "fls"
+    if p["sensor_range"] != float(sensor["range"]):
+        sensor["range"] = p["sensor_range"]
+    return vehicle, sensor
+
+
+def _variant_2d(p: Mapping[str, Any], vehicle: dict[str, Any], sensor: dict[str, Any]
+                ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The ``[vehicle]`` and ``[sensor]`` tables of a 2D world: copies of deadlock-2d's
+    (the point robot, 1 m/s, 0.3 m; the all-round sensor, 8 m, 72 rays) with the 2D
+    variant parameters applied; at their defaults the tables are unchanged (same scenario
+    hash as before the parameters existed).
+
+    ``vehicle = "unicycle"``: BARN's ground robot, ``{model = "unicycle", speed =``
+    :data:`UNICYCLE_SPEED` ``, radius =`` :data:`UNICYCLE_RADIUS` ``}`` (the world then has
+    BARN's time step and controller rate, :func:`_assemble`). ``sensor = "lidar"``: a
+    planar LiDAR of ``sensor_range`` m, ``fov_deg`` and ``rays`` (:data:`LIDAR_RAYS` when
+    0); ``sensor = "omni"`` keeps the all-round sensor, with ``sensor_range`` and
+    ``rays`` when they differ from its own.
+    """
+    vehicle, sensor = dict(vehicle), dict(sensor)
+    if p["vehicle"] == "unicycle":
+        vehicle = {"model": "unicycle", "speed": UNICYCLE_SPEED, "radius": UNICYCLE_RADIUS}
+    if p["sensor"] == "lidar":
+        sensor = {"model": "lidar", "range": p["sensor_range"],
+                  "rays": int(p["rays"]) or LIDAR_RAYS, "fov_deg": p["fov_deg"]}
+    else:
+        if p["sensor_range"] != float(sensor["range"]):
+            sensor["range"] = p["sensor_range"]
+        if p["rays"] and p["rays"] != sensor.get("rays"):
+            sensor["rays"] = int(p["rays"])
+    return vehicle, sensor
+
+
+def _radius(p: Mapping[str, Any], dimension: int) -> float:
+    """Hull radius of the world's vehicle, m: the 2D ``unicycle`` variant's, else the base
+    scenario's."""
+    if dimension == 2 and p.get("vehicle") == "unicycle":
+        return UNICYCLE_RADIUS
+    return float(_base_cached(dimension)["vehicle"].get("radius", 0.5))
 
 
 FLS_AZIMUTHS_DEG = tuple(float(a) for a in range(-60, 61, 5))
 """Azimuths of the forward-looking sonar's beams, deg: a 120 deg horizontal fan every 5 deg."""
 FLS_ELEVATIONS_DEG = (-8.0, 0.0, 8.0)
 """Elevations of the forward-looking sonar's rows of beams, deg (a 16 deg vertical span)."""
-FLS_CONTROLLER: Mapping[str, Any] = MappingProxyType(preset_difference("auv-fls", "auv"))
-"""The parameter set of the AUV with the forward-looking sonar, added to the AUV set of
-``vertical-3d`` in every ``sensor = "fls"`` world: the reachable descent (paths of the
-turning radius, a 0.5 m hull), on the present turn, counting progress only up to a path's
-first contact, over 65 m (half a turn of the 20.8 m radius). The sonar has seen the water
-those paths cross; with the three beams the same set is worse than the gradient (README,
-"Experiments at scale")."""
 
 
 def _fls_beams(paper: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """A forward-looking multibeam sonar: the fan of ``FLS_AZIMUTHS_DEG`` x
     ``FLS_ELEVATIONS_DEG`` (75 beams; a REMUS-class vehicle's FLS spans about 90-130 deg
     horizontally and 15-20 deg vertically), plus the paper's oblique beams (those of
-    ``paper`` not looking straight ahead), so the seabed is watched as before."""
+    ``paper`` not looking straight ahead), so the seabed is watched as before.
+
+    The explicit ``[[sensor.beams]]`` form of ``[sensor] model = "fls"`` (which the
+    generators write since it is a sensor kind; the tests check the two are the same
+    beams and fly the same runs)."""
     fan = [
         {"azimuth_deg": a, "elevation_deg": e}
         for e in FLS_ELEVATIONS_DEG
@@ -627,7 +790,7 @@ def _keepout(p: Mapping[str, Any], dimension: int) -> tuple[np.ndarray, float]:
     vehicle radius plus ``margin``, or ``free_radius`` where a generator has it and it is
     larger (measured horizontally by the builders that place obstacles in plan)."""
     start, goal = _endpoints(dimension, p)
-    radius = float(_base_cached(dimension)["vehicle"].get("radius", 0.5))
+    radius = _radius(p, dimension)
     return np.array([start, goal]), max(radius + p["margin"], p.get("free_radius", 0.0))
 
 
@@ -898,6 +1061,93 @@ def _symmetric_3d(rng: np.random.Generator, p: dict[str, Any]) -> _Plan:
     return _Plan([_seabed(p), ob], *_box3(p, p["size_max"] + 10.0))
 
 
+WALL_FAMILIES = ("across", "low", "goal")
+"""The worlds of the ``wall_3d`` generator: a long wall across the track at an angle
+(around one of its ends), a low wall across the whole area (over it), a rock just before
+the goal (around it, then turn into the goal)."""
+
+
+def _segment_gap(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance (m, in plan) from each of ``points`` (N, 2) to the segment ``a``-``b``."""
+    ab = b - a
+    t = np.clip(((points - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+
+
+def _wall_3d(rng: np.random.Generator, p: dict[str, Any]) -> _Plan:
+    """One of :data:`WALL_FAMILIES` (``family``, or drawn per seed for ``"random"``).
+
+    * ``across``: a prism wall ``thickness`` thick and ``length_min``-``length_max`` long,
+      its centre ``position_min``-``position_max`` of the way to the goal and up to
+      ``max_offset`` off the track, turned up to ``max_yaw_deg`` from across-track, from
+      the seabed to ``wall_top`` above the cruise depth (default: out of the water), so
+      the way is round one of its ends;
+    * ``low``: the same wall, long enough to cross the whole area (twice the distance
+      plus 400 m), with its top ``low_top_min``-``low_top_max`` above the cruise depth:
+      the way is over it;
+    * ``goal``: a rock (a cylinder from the seabed to ``rock_top`` above the cruise depth)
+      of radius ``rock_radius_min``-``rock_radius_max`` whose centre is
+      ``rock_gap_min``-``rock_gap_max`` before the goal on the track (up to
+      ``rock_offset`` off it): the goal is just behind it.
+
+    Walls keep ``free_radius`` (in plan) from the start and the goal, the rock from the
+    start (a wall draw that does not is redrawn, up to 20 times, then the world is
+    rejected and drawn again).
+    """
+    D, z0 = p["distance"], -p["depth"]
+    family = p["family"]
+    if family == "random":
+        family = str(rng.choice(list(WALL_FAMILIES)))
+    z_min = -p["seabed_depth"] - 1.0
+    keep = np.array([[0.0, 0.0], [D, 0.0]])
+    if family == "goal":
+        gap = rng.uniform(p["rock_gap_min"], p["rock_gap_max"])
+        size = rng.uniform(p["rock_radius_min"], p["rock_radius_max"])
+        off = rng.uniform(-p["rock_offset"], p["rock_offset"])
+        rock = {"type": "cylinder", "center": [_r(D - gap), _r(off)], "radius": _r(size),
+                "z_min": _r(z_min), "z_max": _r(z0 + p["rock_top"])}
+        return _Plan([_seabed(p), rock], *_box3(p, size + abs(off) + 10.0))
+    t = p["thickness"]
+    for _ in range(20):
+        yaw = math.radians(rng.uniform(-p["max_yaw_deg"], p["max_yaw_deg"]))
+        cx = D * rng.uniform(p["position_min"], p["position_max"])
+        if family == "across":
+            length = rng.uniform(p["length_min"], p["length_max"])
+            cy = rng.uniform(-p["max_offset"], p["max_offset"])
+            top = z0 + p["wall_top"]
+        else:
+            length, cy = 2.0 * D + 400.0, 0.0
+            top = z0 + rng.uniform(p["low_top_min"], p["low_top_max"])
+        # the wall's centre line runs along its own y axis, turned by yaw from across-track
+        half = 0.5 * length * np.array([-math.sin(yaw), math.cos(yaw)])
+        centre = np.array([cx, cy])
+        gap = _segment_gap(keep, centre - half, centre + half) - 0.5 * t
+        if np.all(gap >= max(p["free_radius"], p["margin"] + 0.5)):
+            break
+    else:
+        return _Plan([_seabed(p)], np.zeros(3), np.zeros(3))  # rejected: drawn again
+    V = _rot(_rect(-0.5 * t, 0.5 * t, -0.5 * length, 0.5 * length), yaw) + centre
+    wall = {"type": "prism", "vertices": _r(V), "z_min": _r(z_min), "z_max": _r(top)}
+    span = abs(cy) + 0.5 * length + t + 5.0 if family == "across" else p["width"]
+    return _Plan([_seabed(p), wall], *_box3(p, span))
+
+
+def _wall_check(p: Mapping[str, Any]) -> list[tuple[str, str]]:
+    out = _ranges(("position_min", "position_max"), ("length_min", "length_max"),
+                  ("low_top_min", "low_top_max"), ("rock_gap_min", "rock_gap_max"),
+                  ("rock_radius_min", "rock_radius_max"))(p)
+    if p["low_top_max"] > p["depth"] - SURFACE_CLEARANCE - 2.0:
+        out.append(("low_top_max", f"low_top_max ({p['low_top_max']:g}) must be <= depth - "
+                                   f"{SURFACE_CLEARANCE + 2.0:g} ({p['depth'] - 3.0:g}): "
+                                   "the low wall must leave water to pass over it"))
+    need = p["rock_radius_max"] + p["rock_offset"] + p["margin"] + 1.0
+    if p["rock_gap_min"] < need:
+        out.append(("rock_gap_min", f"rock_gap_min ({p['rock_gap_min']:g}) must be >= "
+                                    f"rock_radius_max + rock_offset + margin + 1 ({need:g}): "
+                                    "the goal must be clear of the rock"))
+    return out
+
+
 # --------------------------------------------------------------------------------------
 # 2D builders
 # --------------------------------------------------------------------------------------
@@ -1133,6 +1383,53 @@ _G: list[Generator] = [
         ),
         _symmetric_3d,
         _ranges(("size_min", "size_max")),
+    ),
+    Generator(
+        "wall_3d",
+        "3D: a long wall across the track at an angle, a low wall to pass over, or a rock "
+        "just before the goal (AUV)",
+        3,
+        _with(
+            _COMMON_3D,
+            family=Param(
+                "random",
+                'world: "across" (round a long wall), "low" (over a low wall), "goal" (a rock '
+                'just before the goal) or "random" (one of them per seed)',
+                kind=str,
+                choices=("random", *WALL_FAMILIES),
+            ),
+            position_min=_fraction(0.35, "nearest wall centre, fraction of the distance"),
+            position_max=_fraction(0.65, "farthest wall centre, fraction of the distance"),
+            max_yaw_deg=Param(40.0, "wall turned up to this from across-track, deg",
+                              lo=0.0, hi=70.0),
+            length_min=Param(60.0, "shortest long wall, m", lo=5.0, hi=2000.0),
+            length_max=Param(120.0, "longest long wall, m", lo=5.0, hi=2000.0),
+            max_offset=Param(20.0, "wall centre up to this off the track (across), m",
+                             lo=0.0, hi=500.0),
+            thickness=Param(2.0, "wall thickness, m", lo=0.5, hi=50.0),
+            wall_top=Param(45.0, "top of the long wall, m above the cruise depth (>= depth: "
+                                 "out of the water)", lo=1.0, hi=1000.0),
+            low_top_min=Param(3.0, "lowest top of the low wall, m above the cruise depth",
+                              lo=0.0, hi=1000.0),
+            low_top_max=Param(8.0, "highest top of the low wall, m above the cruise depth",
+                              lo=0.0, hi=1000.0),
+            width=Param(60.0, "half-width of the route check across the track (low), m",
+                        lo=10.0, hi=1000.0),
+            rock_gap_min=Param(12.0, "nearest rock centre before the goal, m", lo=1.0,
+                               hi=1000.0),
+            rock_gap_max=Param(25.0, "farthest rock centre before the goal, m", lo=1.0,
+                               hi=1000.0),
+            rock_radius_min=Param(3.0, "smallest rock radius, m", lo=0.5, hi=100.0),
+            rock_radius_max=Param(6.0, "largest rock radius, m", lo=0.5, hi=100.0),
+            rock_offset=Param(3.0, "rock centre up to this off the track, m", lo=0.0,
+                              hi=100.0),
+            rock_top=Param(45.0, "rock top, m above the cruise depth", lo=1.0, hi=1000.0),
+            free_radius=Param(21.0, "no wall within this (in plan) of the start or the goal, "
+                                    "no rock of the start, m (one turning radius)",
+                              lo=0.0, hi=1000.0),
+        ),
+        _wall_3d,
+        _wall_check,
     ),
     Generator(
         "random_circles",

@@ -27,6 +27,7 @@ def simulate(
     *,
     overrides: dict[str, Any] | None = None,
     record_hits: bool = True,
+    record: bool = False,
 ) -> sim_loop.SimResult:
     """Run ``scenario`` with ``controller`` until arrival, collision or timeout.
 
@@ -34,7 +35,9 @@ def simulate(
         scenario: a :class:`~apfnav.scenarios.Scenario`, a built-in name or a TOML path
             (loaded with :func:`~apfnav.scenarios.load_scenario`, which raises
             :class:`~apfnav.errors.ScenarioError` naming what is wrong).
-        controller, seed, overrides, record_hits: as :func:`apfnav.sim.simulate.simulate`.
+        controller, seed, overrides, record_hits, record: as
+            :func:`apfnav.sim.simulate.simulate` (``record=True`` keeps what
+            :meth:`~apfnav.sim.simulate.SimResult.to_html` shows).
 
     Returns:
         the :class:`~apfnav.sim.simulate.SimResult`.
@@ -42,4 +45,4 @@ def simulate(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     return sim_loop.simulate(scenario, controller, seed, overrides=overrides,
-                          record_hits=record_hits)
+                          record_hits=record_hits, record=record)

@@ -31,7 +31,16 @@ import numpy as np
 
 from apfnav.baselines.sequential import SequentialConfig
 from apfnav.control.config import ControllerConfig
-from apfnav.control.presets import expand as expand_preset
+from apfnav.control.presets import check_preset
+from apfnav.control.profiles import (
+    FLS_FAN_BEAMS,
+    FLS_FAN_WIDTH_DEG,
+    FLS_MAX_FAN_BEAMS,
+    FLS_MAX_FAN_WIDTH_DEG,
+    FLS_MIN_FAN_BEAMS,
+    SensorProfile,
+    fls_beams_deg,
+)
 from apfnav.errors import ConfigError, ScenarioError
 from apfnav.scenarios import bounds as lim
 from apfnav.scenarios.bounds import between
@@ -59,7 +68,9 @@ from apfnav.scenarios.common import (
 )
 from apfnav.scenarios.toml_writer import dump_toml
 from apfnav.sim import vehicles
+from apfnav.sim.build import auv_kwargs
 from apfnav.sim.controllers import potential_config
+from apfnav.sim.navigation import MAX_DRIFT
 from apfnav.sim.world import (
     Box,
     Circle,
@@ -82,6 +93,7 @@ __all__ = [
     "CylinderSpec",
     "GoalSpec",
     "HeightfieldSpec",
+    "NavigationSpec",
     "OBoxSpec",
     "ObstacleSpec",
     "PointSpec",
@@ -280,6 +292,20 @@ class VehicleSpec(_Model):
     fin_max_deg: float | None = Field(
         None, gt=0, le=90, description="fin deflection limit, deg, in (0, 90] (auv only)"
     )
+    # The keys below are left out of the canonical JSON while unset, so a file without
+    # them keeps its scenario_hash (and builds exactly the vehicle it built before).
+    preset: Literal["auv", "auv-prestero"] | None = Field(
+        None, exclude_if=lambda v: v is None,
+        description='REMUS 100 parameter set of the auv model: "auv" (Fossen 2021 / MSS, '
+                    'the default) or "auv-prestero" (Prestero 2001) (auv only)')
+    autopilot_speed: Annotated[float, between(0.5, 2.0)] | None = Field(
+        None, exclude_if=lambda v: v is None,
+        description="response factor of the heading and pitch autopilot, in [0.5, 2]; 1 "
+                    "(the default) is the tuned autopilot (auv only)")
+    course_compensation: bool | None = Field(
+        None, exclude_if=lambda v: v is None,
+        description="with a current, steer the course over ground (add the crab angle); "
+                    "default true (auv only)")
 
     DIMENSIONS: ClassVar[dict[str, frozenset[int]]] = {
         "auv": frozenset({3}),
@@ -299,6 +325,10 @@ class VehicleSpec(_Model):
                 _check_len(problems, "current", self.current, 3, "[x, y, z] (m/s)")
         if self.fin_max_deg is not None and self.model != "auv":
             problems.append(("fin_max_deg", f"only the auv model has fins, not {self.model!r}"))
+        for key, what in (("preset", "has presets"), ("autopilot_speed", "has an autopilot"),
+                          ("course_compensation", "has an autopilot")):
+            if getattr(self, key) is not None and self.model != "auv":
+                problems.append((key, f"only the auv model {what}, not {self.model!r}"))
         raise_problems(problems)
         return self
 
@@ -306,10 +336,7 @@ class VehicleSpec(_Model):
         """What the vehicle model itself rejects (e.g. an AUV speed outside its envelope)."""
         try:
             if self.model == "auv":
-                kwargs: dict[str, Any] = {"speed": self.speed, "radius": self.radius}
-                if self.fin_max_deg is not None:
-                    kwargs["fin_max"] = math.radians(self.fin_max_deg)
-                vehicles.AUV(**kwargs)
+                vehicles.AUV(**auv_kwargs(self))
             elif self.model == "unicycle":
                 vehicles.Unicycle(speed=self.speed, radius=self.radius)
         except ValueError as exc:
@@ -328,6 +355,16 @@ class VehicleSpec(_Model):
     def fin_max(self) -> float | None:
         """Fin deflection limit, rad (``None``: the vehicle model's default)."""
         return None if self.fin_max_deg is None else math.radians(self.fin_max_deg)
+
+    @property
+    def vehicle_preset(self) -> str | None:
+        """The simulator preset this table builds (a name of
+        :data:`apfnav.sim.identify.VEHICLE_PRESETS`): ``preset`` for the auv model
+        (default ``"auv"``), ``"unicycle"``, or None for the point robot (its preset
+        depends on the scenario's dimension)."""
+        if self.model == "auv":
+            return self.preset or "auv"
+        return "unicycle" if self.model == "unicycle" else None
 
 
 class BeamSpec(_Model):
@@ -372,11 +409,20 @@ DEFAULT_BEAMS: tuple[BeamSpec, ...] = (
 class SensorSpec(_Model):
     """``[sensor]``: what the vehicle can see."""
 
-    model: Literal["beams", "omni", "lidar"] = Field(
-        description='"beams" (3D), "omni" (2D or 3D) or "lidar" (2D)'
+    model: Literal["beams", "omni", "lidar", "fls"] = Field(
+        description='"beams" (3D), "omni" (2D or 3D), "lidar" (2D) or "fls" (3D: the '
+                    'forward-looking multibeam sonar fan plus the paper\'s oblique beams)'
     )
     range: Annotated[float, between(lim.MIN_LENGTH, lim.MAX_SENSOR_RANGE, unit="m")] = Field(
         gt=0, description="maximum detection range, m, > 0")
+    # fls only; left out of the canonical JSON while unset (the built fan is in `beams`)
+    fan_width_deg: Annotated[float, between(0, FLS_MAX_FAN_WIDTH_DEG, open_low=True,
+                                            unit="deg")] | None = Field(
+        None, exclude_if=lambda v: v is None,
+        description="horizontal width of the fls fan, deg, in (0, 180]; default 120 (fls only)")
+    fan_beams: Annotated[int, between(FLS_MIN_FAN_BEAMS, FLS_MAX_FAN_BEAMS)] | None = Field(
+        None, exclude_if=lambda v: v is None,
+        description="beams per row of the fls fan (3 rows), in [2, 300]; default 25 (fls only)")
     rays: Annotated[int, between(1, lim.MAX_RAYS)] = Field(
         64, ge=1, description="number of rays (omni / lidar only), >= 1")
     noise_std: Annotated[float, between(0, lim.MAX_SENSOR_RANGE, unit="m")] = Field(
@@ -395,17 +441,38 @@ class SensorSpec(_Model):
         DEFAULT_BEAMS,
         description="beams of a beams sensor (beams only); default: the paper's three",
     )
+    # a fault (docs/reliability.md); left out of the canonical JSON while empty
+    dead_beams: Annotated[tuple[Annotated[int, between(0, lim.MAX_TOTAL_RAYS - 1)], ...],
+                          BeforeValidator(_as_tuple), Field(max_length=lim.MAX_TOTAL_RAYS)] = Field(
+        (), exclude_if=lambda v: not v,
+        description="indices of the beams (beams, fls: sensor.beams order) or rays (omni, "
+                    "lidar) that never return, distinct; default none")
 
     DIMENSIONS: ClassVar[dict[str, frozenset[int]]] = {
         "beams": frozenset({3}),
         "omni": frozenset({2, 3}),
         "lidar": frozenset({2}),
+        "fls": frozenset({3}),
     }
 
     @model_validator(mode="after")
     def _check(self) -> SensorSpec:
         given = self.model_fields_set
         problems: list[Problem] = []
+        if self.model == "fls":
+            if "beams" not in given:  # the fan is the sensor's beams (read-only)
+                width = FLS_FAN_WIDTH_DEG if self.fan_width_deg is None else self.fan_width_deg
+                count = FLS_FAN_BEAMS if self.fan_beams is None else self.fan_beams
+                self.__dict__["beams"] = tuple(BeamSpec(azimuth_deg=a, elevation_deg=e)
+                                               for a, e in fls_beams_deg(width, count))
+            if "rays" in given:
+                problems.append(("rays", "only omni and lidar sensors take rays; an fls "
+                                         "sensor's beams are single rays"))
+        else:
+            for key in ("fan_width_deg", "fan_beams"):
+                if getattr(self, key) is not None:
+                    problems.append((key, f"only an fls sensor takes {key}, not "
+                                          f"{self.model!r}"))
         if "rays" in given and self.model == "beams":
             problems.append(
                 ("rays", "only omni and lidar sensors take rays; use sensor.beams[i].rays")
@@ -416,11 +483,22 @@ class SensorSpec(_Model):
             problems.append(("beams", f"only a beams sensor takes beams, not {self.model!r}"))
         if not self.beams:
             problems.append(("beams", "needs at least one beam"))
-        total = sum(b.rays for b in self.beams) if self.model == "beams" else self.rays
+        by_beam = self.model in ("beams", "fls")
+        total = sum(b.rays for b in self.beams) if by_beam else self.rays
         if total > lim.MAX_TOTAL_RAYS:
-            problems.append(("beams" if self.model == "beams" else "rays",
+            problems.append(("beams" if by_beam else "rays",
                              f"the sensor has {total} rays, at most {lim.MAX_TOTAL_RAYS} are "
                              f"allowed (all beams together)"))
+        if self.dead_beams:
+            count = len(self.beams) if by_beam else self.rays
+            what = "beams" if by_beam else "rays"
+            for i, b in enumerate(self.dead_beams):
+                if b >= count:
+                    problems.append((f"dead_beams[{i}]", f"the {self.model!r} sensor has "
+                                     f"{count} {what} (indices 0 to {count - 1}), got {b}"))
+            if len(set(self.dead_beams)) != len(self.dead_beams):
+                problems.append(("dead_beams", f"indices must be distinct, got "
+                                               f"{list(self.dead_beams)}"))
         raise_problems(problems)
         return self
 
@@ -428,6 +506,48 @@ class SensorSpec(_Model):
     def fov(self) -> float:
         """Lidar field of view, rad."""
         return math.radians(self.fov_deg)
+
+    def profile(self) -> Any:
+        """The :class:`~apfnav.control.profiles.SensorProfile` of this table (what
+        :func:`apfnav.sim.identify.sensor_profile` gives for the sensor the simulator
+        builds from it): beam and fls sensors as their beams (an fls sensor's equal
+        ``SensorProfile.forward_looking(range, fan_width_deg, fan_beams)``), omni and
+        lidar as those kinds."""
+        if self.model == "omni":
+            return SensorProfile(range=self.range, kind="omni")
+        if self.model == "lidar":
+            return SensorProfile(range=self.range, kind="lidar", fov_deg=self.fov_deg)
+        return SensorProfile(range=self.range,
+                             beams_deg=[(b.azimuth_deg, b.elevation_deg) for b in self.beams])
+
+
+class NavigationSpec(_Model):
+    """``[navigation]``: the position estimate the controller is given (a fault:
+    ``docs/reliability.md``). The vehicle dead-reckons: its believed position drifts from
+    the true one by ``drift`` times the distance travelled, horizontally, at azimuth
+    ``drift_heading_deg`` (default: drawn from the run's seed); the controller gets that
+    position and the detections converted with it, collisions and arrival use the true
+    one (:mod:`apfnav.sim.navigation`)."""
+
+    drift: Annotated[float, between(0, MAX_DRIFT)] = Field(
+        0.0, ge=0, le=MAX_DRIFT,
+        description="position error per metre travelled (0.01 = 1 % of the distance), "
+                    "in [0, 1]; 0: exact navigation")
+    drift_heading_deg: Annotated[float, between(-360, 360, unit="deg")] | None = Field(
+        None, description="azimuth of the error, deg, from +x towards +y (horizontal); "
+                          "default: drawn from the run's seed")
+
+    @model_validator(mode="after")
+    def _check(self) -> NavigationSpec:
+        if self.drift_heading_deg is not None and self.drift == 0.0:
+            raise_problems([("drift_heading_deg", "gives the direction of a drift: set "
+                                                  "navigation.drift > 0 too")])
+        return self
+
+    @property
+    def drift_heading(self) -> float | None:
+        """Azimuth of the drift, rad (None: from the seed)."""
+        return None if self.drift_heading_deg is None else math.radians(self.drift_heading_deg)
 
 
 # --------------------------------------------------------------------------------------
@@ -718,6 +838,10 @@ class Scenario(_Model):
     goal: GoalSpec = Field(description="[goal] table")
     vehicle: VehicleSpec = Field(description="[vehicle] table")
     sensor: SensorSpec = Field(description="[sensor] table")
+    # left out of the canonical JSON while it is the default (no drift): hashes unchanged
+    navigation: NavigationSpec = Field(
+        default_factory=lambda: NavigationSpec(), exclude_if=lambda v: v == NavigationSpec(),
+        description="[navigation] table: the position estimate the controller is given")
     obstacles: Annotated[tuple[ObstacleSpec, ...], BeforeValidator(_as_tuple),
                          Field(max_length=lim.MAX_OBSTACLES)] = Field(
         (), description="[[obstacles]] tables"
@@ -732,11 +856,12 @@ class Scenario(_Model):
     @field_validator("controller", mode="before")
     @classmethod
     def _preset(cls, v: Any) -> Any:
-        """``preset = "NAME"`` stands for that preset's fields (:mod:`apfnav.presets`), the
-        table's other keys on top."""
+        """``preset = "NAME"`` names the base under the table's other keys
+        (:mod:`apfnav.presets`; without it the base is the design for the vehicle and the
+        sensor); the name is checked here, the table keeps it."""
         if isinstance(v, dict) and "preset" in v:
             try:
-                return expand_preset(v)
+                check_preset(v["preset"])
             except ConfigError as exc:
                 raise PydanticCustomError("preset", str(exc)) from None
         return v
@@ -960,6 +1085,7 @@ _SENSOR_KEYS_NOT_FOR = {
     "beams": ("rays", "fov_deg"),
     "omni": ("fov_deg", "beams"),
     "lidar": ("beams",),
+    "fls": ("rays", "fov_deg", "beams"),  # an fls sensor's beams are built from its fan
 }
 
 
@@ -979,7 +1105,10 @@ _OVERRIDE_TARGETS: dict[str, type] = {
 
 
 def _override_problems(section: str, overrides: dict[str, Any]) -> list[Problem]:
-    """Unknown keys and bad values of a ``[controller]`` or ``[sequential]`` table."""
+    """Unknown keys and bad values of a ``[controller]`` or ``[sequential]`` table (the
+    controller's ``preset`` name is checked by its field validator)."""
+    if section == "controller":
+        overrides = {k: v for k, v in overrides.items() if k != "preset"}
     return [
         (f"{section}.{key}" if key else section, message)
         for key, message in override_problems(_OVERRIDE_TARGETS[section], overrides)
@@ -1048,6 +1177,8 @@ def _expected(ann: Any) -> str:
         inner = _unwrap(typing.get_args(ann)[0])
         if inner is float:
             return "an array of numbers"
+        if inner is int:
+            return "an array of integers"
         if typing.get_origin(inner) in (tuple, list):
             return "an array of arrays of numbers"
         return "an array of tables"

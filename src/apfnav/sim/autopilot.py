@@ -2,6 +2,10 @@
 
 :class:`HeadingDepthAutopilot` is the classic torpedo-AUV autopilot (heading, pitch and
 speed loops), written on plain floats because it runs inside every dynamics substep.
+:func:`response_gains` gives the gains of a slower or faster one (``autopilot_speed`` of a
+scenario's ``[vehicle]``); :func:`course_direction` turns a commanded course over ground
+into the heading direction that holds it in a current (the crab angle; the AUV's
+``course_compensation``).
 
 Sign conventions (apfnav world frame: z up, yaw counter-clockwise from +x, pitch nose up):
 
@@ -21,7 +25,8 @@ import math
 from apfnav.errors import ConfigError
 from apfnav.sim.checks import finite_number
 
-__all__ = ["HeadingDepthAutopilot"]
+__all__ = ["MAX_RESPONSE", "MIN_RESPONSE", "HeadingDepthAutopilot", "course_direction",
+           "response_gains"]
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -45,6 +50,74 @@ MAX_RATE = 100.0
 """Largest rate limit, rad/s."""
 MAX_TAU = 1e3
 """Longest setpoint time constant, s."""
+MIN_RESPONSE = 0.5
+"""Slowest autopilot response factor (:func:`response_gains`): half the bandwidth."""
+MAX_RESPONSE = 2.0
+"""Fastest autopilot response factor: twice the bandwidth."""
+MAX_CRAB = math.radians(60.0)
+"""Largest crab angle :func:`course_direction` adds, rad (a cross current of up to
+``sin(60 deg)`` = 87 % of the speed through the water is fully compensated)."""
+
+#: The default gains of :class:`HeadingDepthAutopilot` that :func:`response_gains` scales.
+_BASE_GAINS = {
+    "kp_heading": 2.0, "kd_heading": 3.2, "ki_heading": 0.1,
+    "kp_path": 1.0, "ki_path": 0.5, "setpoint_tau": 2.0,
+}  # fmt: skip
+#: Power of the response factor each of them is scaled with (see :func:`response_gains`).
+_GAIN_POWERS = {
+    "kp_heading": 1, "kd_heading": 1, "ki_heading": 1,
+    "kp_path": 1, "ki_path": 1, "setpoint_tau": -1,
+}  # fmt: skip
+
+
+def response_gains(factor: float) -> dict[str, float]:
+    """Gains of a :class:`HeadingDepthAutopilot` that responds ``factor`` times as fast as
+    the default one to a heading or flight-path set-point change (``factor`` in [0.5, 2],
+    dimensionless; the ``autopilot_speed`` of a scenario's ``[vehicle]``).
+
+    The set-point filter's time constant ``setpoint_tau`` (s) is divided by ``factor``; the
+    heading loop's gains (``kp_heading``, ``kd_heading``, ``ki_heading``) and the
+    flight-path loop's (``kp_path``, ``ki_path``) are multiplied by it. The pitch
+    attitude loop, the set-point rate limits, the fin limit and the fin rate stay: they
+    are what the hull and its actuators allow (scaling the pitch loop as well, or the
+    proportional gains by ``factor**2``, makes the Prestero model limit-cycle at
+    ``factor = 2``). Measured with :func:`apfnav.sim.identify.identify` (heading lag of
+    the turning-circle step, MSS model, 15 deg fins): 2.7 s, 1.7 s and 1.2 s at 0.5, 1
+    and 2 (``docs/vehicles.md``). ``factor = 1`` gives the default gains exactly (the
+    same floats). Raises :class:`~apfnav.errors.ConfigError` outside [0.5, 2].
+    """
+    k = finite_number(factor, "autopilot_speed", low=MIN_RESPONSE, high=MAX_RESPONSE)
+    return {name: value * k**_GAIN_POWERS[name] for name, value in _BASE_GAINS.items()}
+
+
+def course_direction(direction, current_x: float, current_y: float,
+                     water_speed: float) -> tuple[float, float, float]:
+    """The heading direction whose velocity over ground follows ``direction``.
+
+    Course compensation (what integral line-of-sight guidance converges to, here with the
+    current known): the commanded world-frame unit ``direction`` is the wanted course over
+    ground; its horizontal part is turned by the crab angle
+    ``beta = asin(-c_perp / U_h)`` (clipped to +-:data:`MAX_CRAB`) towards the current, where
+    ``c_perp`` is the horizontal current across the course (m/s, positive to the left of
+    it) and ``U_h`` the horizontal speed through the water (m/s). The vertical component
+    is kept, so the flight-path loop is unchanged. With no horizontal current, no speed or
+    a vertical ``direction`` it is returned unchanged. World frame, z up.
+
+    Args:
+        direction: commanded unit direction (3 floats), world frame.
+        current_x, current_y: horizontal water current, world frame, m/s.
+        water_speed: horizontal speed through the water, m/s (> 0 to compensate).
+    """
+    dx, dy, dz = float(direction[0]), float(direction[1]), float(direction[2])
+    h2 = dx * dx + dy * dy
+    if h2 < 1e-12 or water_speed <= 0.0 or (current_x == 0.0 and current_y == 0.0):
+        return dx, dy, dz
+    h = math.sqrt(h2)
+    ex, ey = dx / h, dy / h  # course, unit
+    c_perp = -ey * current_x + ex * current_y  # current to the left of the course
+    beta = math.asin(_clip(-c_perp / water_speed, -math.sin(MAX_CRAB), math.sin(MAX_CRAB)))
+    cb, sb = math.cos(beta), math.sin(beta)
+    return h * (cb * ex - sb * ey), h * (sb * ex + cb * ey), dz
 
 
 class HeadingDepthAutopilot:

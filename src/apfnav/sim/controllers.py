@@ -5,8 +5,8 @@
 - ``sequential``: :class:`~apfnav.baselines.sequential.SequentialOperation` (3D only).
 
 Each factory is ``factory(scenario, **overrides)``: the potential controllers start from
-:func:`apfnav.sim.build.vehicle_hints` (sensor range, the vehicle's reaction distance
-and time), then the scenario's ``[controller]`` table, then ``overrides``; sequential
+the design for the scenario's vehicle and sensor (:func:`base_table`; or a named preset),
+then the scenario's ``[controller]`` table, then ``overrides``; sequential
 operation from the scenario's ``[sequential]`` table, then ``overrides`` (radians,
 constructor keywords). Importing this module registers them; the modules above the
 simulator ask the registry through the names re-exported here (:func:`get`,
@@ -23,6 +23,7 @@ from apfnav.baselines.sequential import SequentialConfig, SequentialOperation
 from apfnav.control.config import ControllerConfig, merge_tables
 from apfnav.control.controller import AvoidanceController, PlainPotential
 from apfnav.control.plain import PLAIN_KEYS, PlainConfig
+from apfnav.control.presets import check_preset, preset
 from apfnav.control.registry import (
     ControllerEntry,
     check_controller,
@@ -34,6 +35,7 @@ from apfnav.control.registry import (
 )
 from apfnav.errors import ConfigError
 from apfnav.sim.build import make_vehicle, vehicle_hints
+from apfnav.sim.designed import scenario_design
 
 __all__ = [
     "BUILTIN",
@@ -42,6 +44,7 @@ __all__ = [
     "check_controller",
     "entries",
     "get",
+    "base_table",
     "names",
     "potential_config",
     "register",
@@ -51,13 +54,28 @@ __all__ = [
 ]
 
 
+def base_table(scenario: Any, name: str | None = None, vehicle: Any = None) -> dict[str, Any]:
+    """The parameters under ``scenario``'s ``[controller]`` table: with no preset ``name``
+    the design for its vehicle and sensor (:func:`apfnav.sim.designed.scenario_design`);
+    ``"paper"``: the defaults with the vehicle's facts (:func:`vehicle_hints`); another
+    preset: its fields (:mod:`apfnav.presets`)."""
+    if name is None:
+        return dict(scenario_design(scenario).values)
+    if check_preset(name) == "paper":
+        return vehicle_hints(scenario, vehicle)
+    return preset(name)
+
+
 def potential_config(scenario: Any, overrides: Mapping[str, Any] | None = None,
                      vehicle: Any = None) -> ControllerConfig:
     """The :class:`~apfnav.ControllerConfig` the ``potential`` and ``plain`` controllers
-    use on ``scenario``: vehicle hints, then the ``[controller]`` table, then
-    ``overrides`` (``vehicle``: the simulated vehicle, built from the scenario if None)."""
-    values = merge_tables(vehicle_hints(scenario, vehicle), scenario.controller_overrides(),
-                          overrides or {})
+    use on ``scenario``: the base (:func:`base_table`: the design, unless the table or
+    ``overrides`` name a ``preset``; ``overrides``' wins), then the ``[controller]``
+    table, then ``overrides`` (``vehicle``: the simulated vehicle, built from the scenario
+    if None and needed)."""
+    table = merge_tables(scenario.controller_overrides(), overrides or {})
+    name = table.pop("preset", None)
+    values = merge_tables(base_table(scenario, name, vehicle), table)
     return ControllerConfig().with_overrides(**values)
 
 
@@ -76,7 +94,7 @@ def _potential(scenario: Any, *, vehicle: Any = None, **overrides: Any) -> Avoid
 
 
 def _plain(scenario: Any, *, vehicle: Any = None, **overrides: Any) -> PlainPotential:
-    PlainConfig.from_table(overrides)  # only what eq. 1-4 read
+    PlainConfig.from_table({k: v for k, v in overrides.items() if k != "preset"})  # eq. 1-4
     return PlainPotential(potential_config(scenario, overrides, vehicle), scenario.goal_position)
 
 

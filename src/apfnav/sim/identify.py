@@ -223,7 +223,8 @@ def vehicle_facts(vehicle: Any) -> dict[str, Any]:
 def sensor_profile(sensor: Any) -> SensorProfile:
     """The :class:`SensorProfile` of a simulator sensor (:class:`~apfnav.sim.sensors.
     OmniSensor`, :class:`~apfnav.sim.sensors.BeamSensor`, :class:`~apfnav.sim.sensors.
-    LidarSensor`)."""
+    LidarSensor`: its range and field of view, and its ray count, which sets the
+    angular step of the scan)."""
 
     if isinstance(sensor, BeamSensor):
         beams = [(round(math.degrees(b.azimuth), 9), round(math.degrees(b.elevation), 9))
@@ -231,7 +232,7 @@ def sensor_profile(sensor: Any) -> SensorProfile:
         return SensorProfile(range=sensor.max_range, beams_deg=beams)
     if isinstance(sensor, LidarSensor):
         return SensorProfile(range=sensor.max_range, kind="lidar",
-                             fov_deg=math.degrees(sensor.fov))
+                             fov_deg=math.degrees(sensor.fov), rays=int(sensor.rays))
     if isinstance(sensor, OmniSensor):
         return SensorProfile(range=sensor.max_range, kind="omni")
     raise ConfigError(f"sensor: expected an OmniSensor, BeamSensor or LidarSensor, "
@@ -1208,14 +1209,18 @@ def avoidance_distance(scenario: Any) -> float | None:
     """The avoidance distance of ``scenario``'s vehicle, m
     (:attr:`apfnav.control.feasibility.Feasibility.avoidance_distance`, which depends on
     the vehicle alone): its profile identified by :func:`identify` on a fresh model of the
-    scenario's ``[vehicle]``, cached per vehicle table; None when the trials cannot be
-    flown or fitted (e.g. in a strong current)."""
+    scenario's ``[vehicle]`` in still water (a current is a fact of the world), cached per
+    vehicle table; None when the trials cannot be flown or fitted."""
     vehicle = scenario.vehicle
     dump = getattr(vehicle, "model_dump_json", None)
     key = (dump() if callable(dump) else repr(vehicle), int(scenario.dimension))
     if key not in _AVOIDANCE:
         try:
-            profile, _ = identify(make_vehicle(scenario))
+            still = scenario
+            if getattr(vehicle, "current", None) is not None:  # a current is the world's
+                still = scenario.model_copy(
+                    update={"vehicle": vehicle.model_copy(update={"current": None})})
+            profile, _ = identify(make_vehicle(still))
             sensor = (SensorProfile(range=1.0, kind="omni") if key[1] == 2
                       else SensorProfile.paper_beams(30.0))
             _AVOIDANCE[key] = feasibility(profile, sensor).avoidance_distance

@@ -13,6 +13,13 @@ Error model, common to all sensors (all randomness from the ``rng`` passed to ``
   at a uniformly random range over the ray's unobstructed part
   ``[0, min(true range, max_range)]``. A ray reports one echo: the spurious return
   masks the true hit behind it.
+- ``dead_beams``: indices of beams (a beams sensor) or rays (omni, lidar) that never
+  return: neither a true hit nor a spurious echo (a failed transducer, a cut cable).
+  Deterministic; the random numbers are drawn for every ray as without it, so the other
+  rays see the same noise, dropouts and echoes as on the fault-free sensor.
+
+:meth:`_Sensor.with_errors` gives a copy of a sensor with other error parameters (the
+simulator applies a scenario's ``dead_beams`` and a fault variant's errors with it).
 
 Random numbers are drawn in a fixed order per scan (dropout, noise, spurious returns;
 one vector of ``rays`` values each, only for the non-zero parameters), so results are
@@ -22,6 +29,7 @@ deterministic per seed.
 from __future__ import annotations
 
 import contextlib
+import copy
 import math
 import weakref
 from dataclasses import dataclass
@@ -233,6 +241,7 @@ class _Sensor:
     dimension: int | None
 
     def __init__(self, range: float, noise_std: float, dropout: float, false_rate: float):
+        object.__setattr__(self, "dead_beams", ())
         name = type(self).__name__
         checked = {
             "max_range": finite_number(range, "range", owner=name, low=MIN_LENGTH,
@@ -250,10 +259,63 @@ class _Sensor:
         raise AttributeError(f"{type(self).__name__} is immutable")
 
     def __repr__(self) -> str:
+        dead = f", dead_beams={self.dead_beams}" if self.dead_beams else ""
         return (
             f"{type(self).__name__}({self._describe()}range={self.max_range}, "
-            f"noise_std={self.noise_std}, dropout={self.dropout}, false_rate={self.false_rate})"
+            f"noise_std={self.noise_std}, dropout={self.dropout}, false_rate={self.false_rate}"
+            f"{dead})"
         )
+
+    @property
+    def beam_count(self) -> int | None:
+        """How many beam indices the sensor reports (beams of a beams sensor, rays of an
+        omni or lidar sensor); None when unknown."""
+        beams = getattr(self, "_beams", None)
+        if beams is None:
+            return None
+        return int(np.max(beams)) + 1 if len(beams) else 0
+
+    def _set_dead_beams(self, dead_beams: Any) -> None:
+        """Check and store ``dead_beams`` (distinct integers in [0, beam_count))."""
+        name = type(self).__name__
+        try:
+            items = tuple(dead_beams)
+        except TypeError:
+            raise ConfigError(f"{name}.dead_beams: expected a sequence of beam indices, got "
+                              f"{dead_beams!r}") from None
+        count = self.beam_count
+        for i, b in enumerate(items):
+            if isinstance(b, bool) or not isinstance(b, int | np.integer) or b < 0:
+                raise ConfigError(f"{name}.dead_beams[{i}]: expected an integer >= 0, "
+                                  f"got {b!r}")
+            if count is not None and b >= count:
+                raise ConfigError(f"{name}.dead_beams[{i}]: the sensor has {count} beam "
+                                  f"indices (0 to {count - 1}), got {b!r}")
+        if len(set(items)) != len(items):
+            raise ConfigError(f"{name}.dead_beams: expected distinct indices, got "
+                              f"{list(items)}")
+        object.__setattr__(self, "dead_beams", tuple(sorted(int(b) for b in items)))
+
+    def with_errors(self, **changes: Any) -> _Sensor:
+        """A copy of this sensor with other error parameters: any of ``noise_std`` (m),
+        ``dropout``, ``false_rate`` (in [0, 1]) and ``dead_beams`` (indices), checked as
+        by the constructor; the geometry (range, rays, beams) is the same."""
+        known = ("noise_std", "dropout", "false_rate", "dead_beams")
+        unknown = [k for k in changes if k not in known]
+        if unknown:
+            raise ConfigError(f"{type(self).__name__}.with_errors: unknown parameter(s) "
+                              f"{', '.join(unknown)} (valid: {', '.join(known)})")
+        out = copy.copy(self)
+        probe = type(self).__new__(type(self))  # checks the values, named as this class
+        _Sensor.__init__(probe, self.max_range,
+                         changes.get("noise_std", self.noise_std),
+                         changes.get("dropout", self.dropout),
+                         changes.get("false_rate", self.false_rate))
+        for key in ("noise_std", "dropout", "false_rate"):
+            object.__setattr__(out, key, getattr(probe, key))
+        if "dead_beams" in changes:
+            out._set_dead_beams(changes["dead_beams"])
+        return out
 
     def _describe(self) -> str:  # pragma: no cover - overridden
         return ""
@@ -308,6 +370,8 @@ class _Sensor:
             fake = rng.random(R) * visible
             measured = np.where(spurious, fake, measured)
             hit |= spurious
+        if self.dead_beams:  # after every draw: the other rays' randomness is unchanged
+            hit &= ~np.isin(beams, self.dead_beams)
         keep = np.flatnonzero(hit)
         r = measured[keep]
         return Detections(pos + r[:, None] * dirs[keep], beams[keep], r)
@@ -347,6 +411,7 @@ class OmniSensor(_Sensor):
         noise_std: float = 0.0,
         dropout: float = 0.0,
         false_rate: float = 0.0,
+        dead_beams: Any = (),
     ):
         super().__init__(range, noise_std, dropout, false_rate)
         n = _count("OmniSensor", "rays", rays)
@@ -357,6 +422,7 @@ class OmniSensor(_Sensor):
         object.__setattr__(self, "rays", n)
         object.__setattr__(self, "_dirs", {2: d2, 3: d3})
         object.__setattr__(self, "_beams", beams)
+        self._set_dead_beams(dead_beams)
 
     def _describe(self) -> str:
         return f"rays={self.rays}, "
@@ -379,6 +445,7 @@ class BeamSensor(_Sensor):
         noise_std: float = 0.0,
         dropout: float = 0.0,
         false_rate: float = 0.0,
+        dead_beams: Any = (),
     ):
         super().__init__(range, noise_std, dropout, false_rate)
         try:
@@ -407,6 +474,7 @@ class BeamSensor(_Sensor):
         object.__setattr__(self, "rays", int(body.shape[0]))
         object.__setattr__(self, "_body", body)
         object.__setattr__(self, "_beams", index)
+        self._set_dead_beams(dead_beams)
 
     def _describe(self) -> str:
         return f"beams={self.beams!r}, "
@@ -445,6 +513,7 @@ class LidarSensor(_Sensor):
         noise_std: float = 0.0,
         dropout: float = 0.0,
         false_rate: float = 0.0,
+        dead_beams: Any = (),
     ):
         super().__init__(range, noise_std, dropout, false_rate)
         fov = finite_number(fov, "fov", owner="LidarSensor", low=0.0, high=2.0 * math.pi,
@@ -463,6 +532,7 @@ class LidarSensor(_Sensor):
         object.__setattr__(self, "rays", n)
         object.__setattr__(self, "offsets", offsets)
         object.__setattr__(self, "_beams", beams)
+        self._set_dead_beams(dead_beams)
 
     def _describe(self) -> str:
         return f"fov={self.fov}, rays={self.rays}, "

@@ -20,18 +20,104 @@ import numpy as np
 from apfnav.control.controller import Command
 from apfnav.errors import ConfigError, InputError
 from apfnav.sim import controllers as _registry
-from apfnav.sim import sensors
 from apfnav.sim.build import make_vehicle, vehicle_hints
 from apfnav.sim.identify import avoidance_distance
 from apfnav.sim.metrics import compute_metrics
+from apfnav.sim.sensor_build import make_sensor
 from apfnav.sim.trajectory import Trajectory, TrajectoryRecorder
 
-__all__ = ["CONTROLLERS", "SimResult", "simulate", "make_controller", "make_vehicle",
-           "make_sensor", "vehicle_hints"]
+__all__ = ["CONTROLLERS", "ControlRecord", "SimResult", "simulate", "make_controller",
+           "make_vehicle", "make_sensor", "vehicle_hints"]
 
 CONTROLLERS = _registry.RegistryView("description")
 """The registered controller names (see :mod:`apfnav.control.registry`), each with its
 one-line description; :func:`simulate` also takes ``"package.module:factory"``."""
+
+
+@dataclass(frozen=True, eq=False)
+class ControlRecord:
+    """What the sensor and the controller did at each of the S control steps of a run
+    simulated with ``record=True`` (world frame, z up, metres, seconds), for the
+    browser view (:mod:`apfnav.plots.html`). Recording changes nothing in the run.
+
+    Attributes:
+        row: (S,) trajectory row (index into :class:`~apfnav.sim.trajectory.Trajectory`)
+            of each control step.
+        t: (S,) time of each step, s.
+        origin: (S, D) ray origin of each scan (the vehicle position), m.
+        beam_ends: S arrays (R, D): the end of each ray of the scan, at its true hit or
+            at the sensor's range, m.
+        detections: S arrays (N, D): the scan's detection points (what the controller
+            was given), m.
+        stored: S arrays (M, D): the controller's stored obstacle coordinates after the
+            step (its ``memory.points``), m; None when the controller exposes none.
+        direction: (S, D) commanded unit direction.
+        mode: (S,) controller mode after the step (``"track"``, ``"escape"``, ...).
+        sensor_range: the sensor's maximum range, m.
+    """
+
+    row: np.ndarray
+    t: np.ndarray
+    origin: np.ndarray
+    beam_ends: tuple[np.ndarray, ...]
+    detections: tuple[np.ndarray, ...]
+    stored: tuple[np.ndarray, ...] | None
+    direction: np.ndarray
+    mode: np.ndarray
+    sensor_range: float
+
+    def __len__(self) -> int:
+        return int(self.row.shape[0])
+
+
+class _ControlRecorder:
+    """Collects a :class:`ControlRecord`: copies only, no random numbers drawn, nothing
+    of the run's objects modified (the rays are cast again, without the error model)."""
+
+    def __init__(self, sensor: Any, world: Any, ctrl: Any, dimension: int) -> None:
+        self.sensor, self.world, self.dim = sensor, world, dimension
+        memory = getattr(ctrl, "memory", None)
+        self.memory = memory if memory is not None and hasattr(memory, "points") else None
+        self.rows: list[int] = []
+        self.t: list[float] = []
+        self.origin: list[np.ndarray] = []
+        self.ends: list[np.ndarray] = []
+        self.det: list[np.ndarray] = []
+        self.stored: list[np.ndarray] = []
+        self.direction: list[np.ndarray] = []
+        self.mode: list[str] = []
+
+    def add(self, row: int, state: Any, det: Any, cmd: Command) -> None:
+        """One control step: the scan taken at ``state`` and the command it gave."""
+        pos = np.array(state.position, dtype=float)
+        dirs, _ = self.sensor.ray_directions(state)
+        true = self.sensor._raycast(self.world, pos, dirs, state)
+        reach = np.minimum(true, self.sensor.max_range)
+        self.rows.append(row)
+        self.t.append(float(state.t))
+        self.origin.append(pos)
+        self.ends.append(pos + reach[:, None] * dirs)
+        self.det.append(np.array(det.points, dtype=float))
+        if self.memory is not None:
+            try:  # a user's memory: anything that reads as (M, D) points, else none
+                pts = np.array(self.memory.points, dtype=float).reshape(-1, self.dim)
+            except (TypeError, ValueError):
+                pts = np.zeros((0, self.dim))
+            self.stored.append(pts)
+        self.direction.append(np.array(cmd.direction, dtype=float))
+        self.mode.append(str(cmd.mode))
+
+    def freeze(self) -> ControlRecord:
+        D = self.dim
+        return ControlRecord(
+            row=np.asarray(self.rows, dtype=np.int64), t=np.asarray(self.t, dtype=float),
+            origin=np.asarray(self.origin, dtype=float).reshape(-1, D),
+            beam_ends=tuple(self.ends), detections=tuple(self.det),
+            stored=tuple(self.stored) if self.memory is not None else None,
+            direction=np.asarray(self.direction, dtype=float).reshape(-1, D),
+            mode=np.asarray(self.mode, dtype=str),
+            sensor_range=float(self.sensor.max_range),
+        )
 
 
 @dataclass(frozen=True)
@@ -47,6 +133,9 @@ class SimResult:
         trajectory: the recorded :class:`~apfnav.sim.trajectory.Trajectory`.
         world: the :class:`~apfnav.sim.world.World` the run took place in.
         wall_s: wall-clock seconds the run took.
+        record: per control step, the beams, detections, stored coordinates and
+            commanded direction (:class:`ControlRecord`); None unless simulated with
+            ``record=True``.
     """
 
     scenario: Any
@@ -57,12 +146,20 @@ class SimResult:
     trajectory: Trajectory
     world: Any
     wall_s: float
+    record: ControlRecord | None = None
 
     def plot(self, path: str | None = None, **kwargs: Any):
         """Draw the path over the world (needs the ``plot`` extra); save to ``path`` if given."""
         from apfnav.plots.paths import plot_result
 
         return plot_result(self, path, **kwargs)
+
+    def to_html(self, path: Any, **kwargs: Any):
+        """Write the run as one self-contained interactive HTML page (needs the ``view``
+        extra, plotly); see :func:`apfnav.plots.html.write_html`. Returns the path."""
+        from apfnav.plots.html import write_html
+
+        return write_html([self], path, **kwargs)
 
 
 def make_controller(name: Any, scenario: Any, overrides: dict[str, Any] | None = None,
@@ -102,21 +199,6 @@ def _command(cmd: Any, dimension: int, who: str) -> Command:
     return cmd
 
 
-def make_sensor(scenario: Any):
-    """The sensor of ``scenario.sensor``."""
-    s = scenario.sensor
-    common = {"range": s.range, "noise_std": s.noise_std, "dropout": s.dropout,
-              "false_rate": s.false_rate}
-    if s.model == "omni":
-        return sensors.OmniSensor(rays=s.rays, **common)
-    if s.model == "lidar":
-        return sensors.LidarSensor(fov=s.fov, rays=s.rays, **common)
-    beams = tuple(
-        sensors.Beam(b.azimuth, b.elevation, b.cone_width, b.rays) for b in s.beams
-    ) or sensors.PAPER_BEAMS
-    return sensors.BeamSensor(beams=beams, **common)
-
-
 def simulate(
     scenario: Any,
     controller: Any = "potential",
@@ -124,6 +206,7 @@ def simulate(
     *,
     overrides: dict[str, Any] | None = None,
     record_hits: bool = True,
+    record: bool = False,
 ) -> SimResult:
     """Run ``scenario`` with ``controller`` until arrival, collision or timeout.
 
@@ -139,6 +222,10 @@ def simulate(
         overrides: controller parameter overrides on top of the scenario's (the
             factory's keyword parameters); not with a controller object.
         record_hits: keep every detection point in the trajectory (for plots).
+        record: also keep, per control step, the rays, the scan's detections, the
+            controller's stored coordinates and the commanded direction
+            (:attr:`SimResult.record`, for :meth:`SimResult.to_html`); the run itself is
+            the same bit for bit.
     """
     if not hasattr(scenario, "build_world"):  # a name or a path: loading is a layer above
         raise ConfigError(
@@ -164,7 +251,10 @@ def simulate(
         count_escapes = bool(getattr(ctrl, "counts_escapes", False))
         ctrl.reset()
     dim = int(scenario.dimension)
-    sensor = make_sensor(scenario)
+    # sensor faults ([sensor] dead_beams, a with_faults variant) and navigation drift
+    # ([navigation] drift): the controller may be handed the dead-reckoned pose
+    from apfnav.sim.navigation import equip
+    sensor, ctrl = equip(scenario, ctrl, int(seed), make_sensor)
     goal = scenario.goal_position
     goal_r2 = scenario.goal.radius ** 2
     radius = vehicle.radius
@@ -174,6 +264,7 @@ def simulate(
     rec = TrajectoryRecorder(vehicle.actuator_names, vehicle.energy_weights)
     nominal = float(scenario.vehicle.speed)
     has_obstacles = len(world) > 0
+    log = _ControlRecorder(sensor, world, ctrl, dim) if record else None
 
     state = vehicle.state
     cmd = None
@@ -188,6 +279,8 @@ def simulate(
             rec.record_returns(det.points)  # a reference, for the collision-cause metrics
             if record_hits:
                 rec.record_hits(det.points)
+            if log is not None:
+                log.add(k, state, det, cmd)
         rec.record(state, cmd.mode, cmd.w_d, cmd.memory_size, n_det, cmd.escapes)
         rel = state.position - goal
         if float(rel @ rel) <= goal_r2:
@@ -218,4 +311,4 @@ def simulate(
         avoidance_distance=avoidance_distance(scenario) if collided else None,
     )
     return SimResult(scenario, name, int(seed), outcome, metrics, traj, world,
-                     time.perf_counter() - wall0)
+                     time.perf_counter() - wall0, log.freeze() if log is not None else None)

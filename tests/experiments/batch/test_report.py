@@ -345,3 +345,21 @@ def test_collision_table(tmp_path):
     assert collision_table([]) == ""
     md = write_report(path, tmp_path / "rep", figures=False, exports=False).markdown
     assert "## Collisions by first detection of the part hit" in md and table in md
+
+
+def test_report_rows_never_pool_variants_or_dimensions():
+    from apfnav.experiments.batch.report import by_variant
+
+    def row(scenario, dim, suite="transfer"):
+        return {"suite": suite, "scenario": scenario, "dimension": dim}
+
+    rows = [row("sphere_forest-auv-beams30-1000001", 3), row("wall_3d-prestero-fls30-3000002", 3),
+            row("sphere_forest-auv-beams30-1000002", 3)]
+    assert [r["suite"] for r in by_variant(rows)] == [
+        "transfer [auv-beams30, 3D]", "transfer [prestero-fls30, 3D]",
+        "transfer [auv-beams30, 3D]"]
+    mixed = [row("u_trap_2d-1", 2, "traps"), row("u_trap_3d-4", 3, "traps")]
+    assert [r["suite"] for r in by_variant(mixed)] == ["traps [2D]", "traps [3D]"]
+    one = [row("sphere_forest-1", 3, "f"), row("pillar_field-2", 3, "f"), row("barn-000", 3, "f")]
+    assert [r["suite"] for r in by_variant(one)] == ["f", "f", "f"]  # one group: as is
+    assert rows[0]["suite"] == "transfer"  # copies

@@ -435,7 +435,7 @@ def test_pool_worker_exits_when_its_parent_is_killed(tmp_path, mode):
 def test_a_changed_default_does_not_resume_into_old_runs(tiny_suite, inline_db, tmp_path,
                                                          monkeypatch):
     """The store keys a run by its resolved configuration: with another default of the
-    controller (here the obstacle weight), the same suite file is new runs, and the old
+    controller (here the weight of what lies behind), the same suite file is new runs, and the old
     ones are reported as not produced, not silently reused."""
     import dataclasses
 
@@ -447,11 +447,12 @@ def test_a_changed_default_does_not_resume_into_old_runs(tiny_suite, inline_db, 
 
     @dataclasses.dataclass(frozen=True)
     class Changed(ControllerConfig):
-        w_d: float = 2 * ControllerConfig.w_d  # the destination weight's default, doubled
+        behind_factor: float = 2 * ControllerConfig.behind_factor  # a default the design keeps
 
     monkeypatch.setattr(controllers, "ControllerConfig", Changed)
     again = parse_suite(TINY, "tiny.toml")  # the same file
-    potential_like = sum(1 for r in again.runs() if r.controller in ("potential", "plain"))
+    # plain reads eq. 1-4 only, not behind_factor: its configuration is the same too
+    potential_like = sum(1 for r in again.runs() if r.controller == "potential")
     summary = run_batch(again, db, workers=0, progress=False)
     assert summary.skipped == 7 - potential_like  # sequential's configuration is the same
     assert summary.completed == potential_like and summary.stale == potential_like
@@ -459,8 +460,9 @@ def test_a_changed_default_does_not_resume_into_old_runs(tiny_suite, inline_db, 
         rows = store.rows()
     assert len(rows) == 7 + potential_like
     new = [r for r in rows if r["config_hash"] in {s.config_hash for s in again.runs()}]
-    assert {'"w_d":' + repr(float(2 * ControllerConfig.w_d)) in r["config_json"]
-            for r in new if r["controller"] != "sequential"} == {True}
+    assert {'"behind_factor":' + repr(float(2 * ControllerConfig.behind_factor))
+            in r["config_json"]
+            for r in new if r["controller"] == "potential"} == {True}
 
 
 def test_a_results_file_of_the_older_schema_is_refused(tiny_suite, tmp_path, capsys):

@@ -289,7 +289,8 @@ def test_the_cli_exits_2_on_a_full_disk(tiny_suite_file, tmp_path, monkeypatch, 
     monkeypatch.setattr(ResultStore, "_insert_run", full)
     assert main(["batch", str(tiny_suite_file), "--db", str(db), "--workers", "0", "-q"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"error: {db}: disk full") and "Traceback" not in err
+    errors = [line for line in err.splitlines() if not line.startswith("warning: ")]
+    assert errors[0].startswith(f"error: {db}: disk full") and "Traceback" not in err
     monkeypatch.undo()
     with ResultStore(db, create=False) as store:
         assert store.integrity_check() == "ok"

@@ -12,8 +12,6 @@ from apfnav import ControllerConfig
 from apfnav.errors import ConfigError
 from apfnav.experiments.benchmarks import barn
 from apfnav.experiments.benchmarks.barn import (
-    BARN_CONTROLLER,
-    CLUTTER_OVERRIDES,
     CONTROLLER_PRESETS,
     N_WORLDS,
     barn_scenario,
@@ -75,7 +73,7 @@ def test_world_becomes_a_valid_scenario(i):
     assert len(s.obstacles) == w.centers.shape[0]
     assert all(ob.type == "circle" and ob.radius == 0.075 for ob in s.obstacles)
     np.testing.assert_allclose([ob.center for ob in s.obstacles], w.centers)
-    assert s.controller_overrides() == BARN_CONTROLLER
+    assert s.controller_overrides() == {}  # no hand-picked set: the design is the default
     world = s.build_world()
     assert len(world) == w.centers.shape[0]
     # the start pen keeps the robot clear; the goal is in the open
@@ -143,14 +141,19 @@ def test_published_dwa_results():
     assert set(sub.worlds.tolist()) == {0, 1} and sub.worlds.shape == (40,)
 
 
-def test_controller_presets_are_valid_configs():
-    base = ControllerConfig().with_overrides(sensor_range=30.0, **BARN_CONTROLLER)
+def test_controller_presets_are_the_design_and_the_papers_logic():
+    from apfnav.sim.build import vehicle_hints
+    from apfnav.sim.controllers import potential_config
+
+    s = barn_scenario(0)
     for label, (name, overrides) in CONTROLLER_PRESETS.items():
         assert name in ("potential", "plain"), label
-        cfg = base.with_overrides(**overrides)
-        assert cfg.resolved()
-    assert CONTROLLER_PRESETS["potential"][1] == {}  # the paper's logic
-    assert CLUTTER_OVERRIDES["body_radius"] == barn.ROBOT_RADIUS
+        assert potential_config(s, overrides).resolved()
+    assert CONTROLLER_PRESETS["potential"][1] == {}  # the design for the robot and LiDAR
+    designed = potential_config(s)
+    assert designed.body_radius == barn.ROBOT_RADIUS and designed.sensor_range == 30.0
+    paper = potential_config(s, CONTROLLER_PRESETS["paper"][1])
+    assert paper == ControllerConfig(**vehicle_hints(s))  # the defaults and the robot's facts
 
 
 def test_suite_expands_worlds_controllers_seeds():
@@ -161,9 +164,9 @@ def test_suite_expands_worlds_controllers_seeds():
     assert {r.label for r in runs} == {"potential", "plain"}
     assert {r.seed for r in runs} == {0, 3}
     assert len({r.key for r in runs}) == len(runs)
-    clutter = barn_suite([2], ["potential-clutter"]).runs()[0]
-    assert clutter.controller == "potential" and clutter.overrides == CLUTTER_OVERRIDES
-    assert clutter.config_hash != barn_suite([2], ["potential"]).runs()[0].config_hash
+    paper = barn_suite([2], ["paper"]).runs()[0]
+    assert paper.controller == "potential" and paper.overrides == {"preset": "paper"}
+    assert paper.config_hash != barn_suite([2], ["potential"]).runs()[0].config_hash
     with pytest.raises(ConfigError, match="unknown controller 'dwa'"):
         barn_suite("0", "potential,dwa")
     with pytest.raises(ConfigError, match="seeds"):

@@ -27,11 +27,11 @@ def app() -> typer.Typer:
 
 @pytest.fixture(scope="module")
 def db(app, tmp_path_factory):
-    """Worlds 0 and 1 with the paper's logic (it collides early: fast) and the clutter
-    extensions, in this process."""
+    """Worlds 0 and 1 with the design (the default) and the paper's literal logic
+    in this process."""
     path = tmp_path_factory.mktemp("barn") / "barn.sqlite"
     res = CliRunner().invoke(app, ["barn", "--worlds", "0-1", "--controllers",
-                                   "potential,potential-clutter", "--db", str(path),
+                                   "potential,paper", "--db", str(path),
                                    "--workers", "0", "-q"])
     assert res.exit_code == 0, res.output
     assert "4 runs: 0 already stored, 4 done, 0 failed" in res.stderr
@@ -50,19 +50,19 @@ def _one_error_line(result) -> str:
 def test_barn_prints_its_table(db):
     _, res = db
     out = res.stdout
-    assert "| potential | 2 x 1 |" in out and "| potential-clutter | 2 x 1 |" in out
+    assert "| potential | 2 x 1 |" in out and "| paper | 2 x 1 |" in out
     assert "DWA (published)" in out
     with sqlite3.connect(db[0]) as c:
         rows = c.execute("SELECT scenario, label, seed, outcome FROM runs ORDER BY id").fetchall()
     assert len(rows) == 4
     assert {r[0] for r in rows} == {"barn-000", "barn-001"}
-    assert {r[1] for r in rows} == {"potential", "potential-clutter"}
+    assert {r[1] for r in rows} == {"potential", "paper"}
 
 
 def test_barn_resumes(app, db):
     path, _ = db
     res = CliRunner().invoke(app, ["barn", "--worlds", "0-1", "--controllers",
-                                   "potential,potential-clutter", "--db", str(path),
+                                   "potential,paper", "--db", str(path),
                                    "--workers", "0", "-q"])
     assert res.exit_code == 0, res.output
     assert "4 already stored, 0 done" in res.stderr
@@ -70,7 +70,7 @@ def test_barn_resumes(app, db):
     res = CliRunner().invoke(app, ["barn", "--worlds", "1", "--controllers", "potential",
                                    "--db", str(path), "--workers", "0", "-q"])
     assert res.exit_code == 0 and "1 already stored, 0 done" in res.stderr
-    assert "| potential | 1 x 1 |" in res.stdout and "potential-clutter" not in res.stdout
+    assert "| potential | 1 x 1 |" in res.stdout and "| paper |" not in res.stdout
 
 
 def test_barn_report_and_gallery(app, db, tmp_path):
@@ -139,7 +139,7 @@ def test_barn_report_unknown_gallery_label_is_an_error(app, db, tmp_path):
     line = _one_error_line(CliRunner().invoke(app, ["barn-report", str(path), "--out", str(out),
                                                     "--controllers", "potentail"]))
     assert line.startswith("error: --controllers: ") and "'potentail'" in line
-    assert "have: potential, potential-clutter" in line
+    assert "have: paper, potential" in line
     assert not out.exists()  # the bad option is caught before the directory is made
 
 

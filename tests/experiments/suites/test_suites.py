@@ -17,7 +17,6 @@ from apfnav.experiments.suites import (
     parse_suite,
 )
 from apfnav.scenarios import load_scenario
-from apfnav.scenarios.generators import generate
 
 TINY = """\
 name = "tiny"
@@ -72,14 +71,15 @@ def _fields(err: SuiteError) -> list[str]:
 
 def test_shipped_suites_exist_and_validate():
     names = builtin_suites()
-    assert {"paper", "forest-3d", "forest-3d-beams", "ridges-3d", "clutter-2d", "traps"} <= set(
-        names)
+    assert {"paper", "forest-3d", "forest-3d-beams", "ridges-3d", "clutter-2d", "traps",
+            "faults-3d", "transfer"} <= set(names)
+    large = {"transfer": 3000}  # the transfer suite: >= 50 worlds for each of its variants
     for name, description in names.items():
         suite = load_suite(name)
         assert suite.name == name
         assert description and "\n" not in description
         n = suite.planned_runs()
-        assert 100 <= n <= 500, (name, n)
+        assert 100 <= n <= large.get(name, 500), (name, n)
 
 
 def test_paper_suite_runs_sequential_only_in_3d():
@@ -452,33 +452,6 @@ _EXPERIMENTS = Path(__file__).resolve().parents[3] / "benchmarks" / "suites"
 _REACH_FLAGS = ("reach_horizon", "reach_carry_turn", "reach_truncate")  # unused by gradient
 
 
-@pytest.mark.skipif(not _EXPERIMENTS.is_dir(), reason="benchmarks/ is not installed")
-@pytest.mark.parametrize("name", ["variants-3d-fls", "variants-3d-fls-reachable"])
-def test_fls_experiment_suites_keep_their_meaning(name):
-    """FLS worlds carry the FLS set now: the suites' `gradient` rows must still be the AUV
-    set of a three-beam world, and `reachable` the descent without the turn options."""
-    from dataclasses import replace
-
-    from apfnav.sim.simulate import make_controller
-
-    suite = load_suite(str(_EXPERIMENTS / f"{name}.toml"))
-    spec = suite.runs()[0]
-    assert spec.scenario.sensor.beams != load_scenario("vertical-3d").sensor.beams  # FLS
-    beams = generate("sphere_forest", 1000000, density=0.002)  # a three-beam world
-    auv = make_controller("potential", beams).config
-    by_label = {}
-    for run in suite.runs()[:12]:
-        by_label.setdefault(run.label, run)
-    gradient = make_controller("potential", by_label["gradient"].scenario,
-                               by_label["gradient"].overrides).config
-    assert replace(gradient, **{k: getattr(auv, k) for k in _REACH_FLAGS}) == auv
-    if "reachable" in by_label:
-        r = make_controller("potential", by_label["reachable"].scenario,
-                            by_label["reachable"].overrides).config
-        assert (r.descent, r.body_radius, r.reach_horizon) == ("reachable", 0.5, 30.0)
-        assert not r.reach_carry_turn and not r.reach_truncate
-
-
 # --------------------------------------------------------------------------------------
 # a user's controller: entry = "package.module:factory"
 # --------------------------------------------------------------------------------------
@@ -583,7 +556,12 @@ def test_runs_carry_their_resolved_configuration_backend_and_version():
     runs = parse_suite(TINY, "tiny.toml").runs()
     pot = next(r for r in runs if r.controller == "potential" and r.scenario.dimension == 3)
     config = json.loads(pot.config_json)
-    assert config["reaction_distance"] == pytest.approx(20.8)  # the AUV's hint
+    from apfnav.sim.designed import scenario_design
+
+    # the design for the AUV (R + L with the gradient descent)
+    assert config["reaction_distance"] == pytest.approx(
+        scenario_design(pot.scenario).values["reaction_distance"])
+    assert config["reaction_distance"] > 20.8
     assert config["sensor_range"] == pytest.approx(30.0)
     assert config["merge_distance"] is not None  # derived lengths resolved
     assert pot.backend == backend() and pot.apfnav_version == apfnav.__version__
@@ -612,7 +590,7 @@ def test_config_hash_covers_backend_version_and_defaults(monkeypatch):
 
     @dataclasses.dataclass(frozen=True)
     class Changed(ControllerConfig):
-        w_o: float = 2 * ControllerConfig.w_o  # another default
+        behind_factor: float = 2 * ControllerConfig.behind_factor  # another default
 
     monkeypatch.setattr(controllers, "ControllerConfig", Changed)
     changed = run_identity(sc, "potential", {}, backend_name="numba")

@@ -19,6 +19,11 @@ For each suite and controller (its label):
   before the impact, never seen, or not measured, and the median first-detection
   distance of the part hit (the ``hit_*`` metrics of :mod:`apfnav.sim.metrics`).
 
+When the results hold fault variants (runs of :data:`FAULTS_ENTRY`, e.g. the ``faults-3d``
+suite), a section pairs each with the suite's fault-free variant (:func:`fault_pairs`):
+success and collisions of each over the same worlds and seeds, how many pairs changed
+outcome each way, and the worlds where the fault added a collision, with why.
+
 Files written to the output directory (each atomically: written to a temporary file in
 the same directory, then renamed): ``report.md``, ``runs.parquet``, ``runs.csv``,
 ``<suite>-time.png``, ``<suite>-energy.png``, ``<suite>-success.png``.
@@ -28,8 +33,10 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
+import re
 import statistics
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -46,12 +53,16 @@ from apfnav.sim.metrics import HIT_NEAR_M
 __all__ = [
     "Z95",
     "CollisionStats",
+    "FAULTS_ENTRY",
+    "FaultPairStats",
     "GroupStats",
     "Report",
     "ReportError",
     "collision_summary",
     "collision_table",
     "default_reference",
+    "fault_pairs",
+    "fault_table",
     "markdown_table",
     "median_of_ratios",
     "provenance_table",
@@ -445,6 +456,202 @@ def collision_table(stats: Sequence[CollisionStats]) -> str:
     return "\n".join(lines) + "\n"
 
 
+# --------------------------------------------------------------------------------------
+# fault variants, paired against the fault-free variant
+# --------------------------------------------------------------------------------------
+
+#: The controller name the runs of a fault variant are stored under.
+FAULTS_ENTRY = "apfnav.sim.navigation:with_faults"
+
+
+@dataclass(frozen=True)
+class FaultPairStats:
+    """One fault variant paired with the fault-free variant of the same suite, controller
+    and controller overrides: runs on the same world (``scenario_hash``) and seed.
+    Rates in [0, 1] over the pairs; ``lost``: pairs the reference succeeded in and the
+    fault did not, ``gained``: the reverse; ``new_collisions``: the fault collided and the
+    reference did not (``cleared``: the reverse); ``new_collision_worlds``: (scenario
+    name, seed, why) of those, ``why`` from the collision-cause metrics."""
+
+    suite: str
+    controller: str
+    label: str
+    reference: str
+    faults: str
+    pairs: int
+    success_ref: float
+    success: float
+    collision_ref: float
+    collision: float
+    lost: int
+    gained: int
+    new_collisions: int
+    cleared: int
+    new_collision_worlds: tuple[tuple[str, int, str], ...] = ()
+
+    @property
+    def success_delta_pts(self) -> float:
+        """Success rate of the fault minus the reference's, percentage points."""
+        return 100.0 * (self.success - self.success_ref)
+
+    @property
+    def collision_delta_pts(self) -> float:
+        """Collision rate of the fault minus the reference's, percentage points."""
+        return 100.0 * (self.collision - self.collision_ref)
+
+
+def _fault_params(row: dict[str, Any]) -> dict[str, Any]:
+    try:
+        params = json.loads(row.get("overrides") or "{}")
+    except (TypeError, ValueError):
+        return {}
+    return params if isinstance(params, dict) else {}
+
+
+def _fault_text(params: dict[str, Any]) -> str:
+    from apfnav.sim.navigation import FAULT_KEYS
+
+    parts = [f"{k} = {json.dumps(params[k])}" for k in FAULT_KEYS if params.get(k) is not None]
+    return ", ".join(parts) or "none"
+
+
+def _fault_order(params: dict[str, Any]) -> list[tuple[int, tuple[float, ...]]]:
+    """Sort key of a variant: (index in FAULT_KEYS, value) of each fault it sets."""
+    from apfnav.sim.navigation import FAULT_KEYS
+
+    out = []
+    for i, k in enumerate(FAULT_KEYS):
+        v = params.get(k)
+        if v is None:
+            continue
+        try:
+            value = tuple(float(x) for x in v) if isinstance(v, list) else (float(v),)
+        except (TypeError, ValueError):
+            value = ()
+        out.append((i, value))
+    return out
+
+
+def _why(row: dict[str, Any]) -> str:
+    """Why a run collided, from its collision-cause metrics."""
+    if row.get("hit_seen") == 0:
+        return "part hit never seen"
+    if row.get("control_failure") == 1:
+        return "seen in time: a control failure"
+    if row.get("hit_seen") == 1:
+        m = row.get("hit_first_seen_m")
+        return "seen too late" + (f" ({float(m):.1f} m)" if m is not None else "")
+    return "not measured"
+
+
+def fault_pairs(rows: Sequence[dict[str, Any]]) -> list[FaultPairStats]:
+    """Each fault variant (runs of :data:`FAULTS_ENTRY`, told apart by label) paired with
+    the fault-free variant (the one whose ``params`` set no fault, :data:`FAULT_KEYS
+    <apfnav.sim.navigation.FAULT_KEYS>`) of the same suite, controller and overrides, in
+    order of first appearance; variants without such a reference are left out."""
+    from apfnav.sim.navigation import FAULT_KEYS
+
+    groups: dict[tuple[str, str, str], dict[str, list[dict[str, Any]]]] = {}
+    params_of: dict[tuple[str, str, str, str], dict[str, Any]] = {}
+    for r in rows:
+        if r.get("controller") != FAULTS_ENTRY:
+            continue
+        params = _fault_params(r)
+        inner = str(params.get("controller", "potential"))
+        inner_overrides = json.dumps(params.get("overrides") or {}, sort_keys=True)
+        key = (r["suite"], inner, inner_overrides)
+        groups.setdefault(key, {}).setdefault(r["label"], []).append(r)
+        params_of.setdefault((*key, r["label"]), params)
+    out: list[FaultPairStats] = []
+    for key, variants in groups.items():
+        refs = [lab for lab in variants
+                if not any(params_of[(*key, lab)].get(k) is not None for k in FAULT_KEYS)]
+        if not refs:
+            continue
+        ref = refs[0]
+        base = {(r["scenario_hash"], r["seed"]): r for r in variants[ref]}
+        # in the order of the fault keys, then of their values (not of completion)
+        order = sorted(variants, key=lambda lab: _fault_order(params_of[(*key, lab)]))
+        for label in order:
+            rs = variants[label]
+            if label == ref:
+                continue
+            pairs = [(r, base[(r["scenario_hash"], r["seed"])]) for r in rs
+                     if (r["scenario_hash"], r["seed"]) in base]
+            n = len(pairs)
+            if not n:
+                continue
+            new = [(str(r["scenario"]), int(r["seed"]), _why(r)) for r, b in pairs
+                   if r["collided"] and not b["collided"]]
+            out.append(FaultPairStats(
+                suite=key[0], controller=key[1], label=label, reference=ref,
+                faults=_fault_text(params_of[(*key, label)]), pairs=n,
+                success_ref=sum(bool(b["success"]) for _, b in pairs) / n,
+                success=sum(bool(r["success"]) for r, _ in pairs) / n,
+                collision_ref=sum(bool(b["collided"]) for _, b in pairs) / n,
+                collision=sum(bool(r["collided"]) for r, _ in pairs) / n,
+                lost=sum(bool(b["success"]) and not r["success"] for r, b in pairs),
+                gained=sum(bool(r["success"]) and not b["success"] for r, b in pairs),
+                new_collisions=len(new),
+                cleared=sum(bool(b["collided"]) and not r["collided"] for r, b in pairs),
+                new_collision_worlds=tuple(new),
+            ))
+    return out
+
+
+def _signed(x: float) -> str:
+    return "—" if math.isnan(x) else f"{x:+.1f}"
+
+
+def _pct1(x: float) -> str:
+    return "—" if math.isnan(x) else f"{100 * x:.1f} %"
+
+
+def fault_table(stats: Sequence[FaultPairStats], worlds: int = 5) -> str:
+    """The markdown table of :func:`fault_pairs` (empty string when there is none), then
+    the worlds where each fault added a collision (at most ``worlds`` per variant)."""
+    if not stats:
+        return ""
+    lines = [
+        "| Suite | Controller | Variant | Faults | Pairs | Success (ref → fault) "
+        "| Δ success, pts | Collisions (ref → fault) | Δ collisions, pts "
+        "| Lost / gained | New / cleared collisions |",
+        "|---|---|---|---|---:|---|---:|---|---:|---|---|",
+    ]
+    for s in stats:
+        lines.append(
+            f"| {s.suite} | {s.controller} | {s.label} | {s.faults} | {s.pairs} "
+            f"| {_pct1(s.success_ref)} → {_pct1(s.success)} "
+            f"| {_signed(s.success_delta_pts)} "
+            f"| {_pct1(s.collision_ref)} → {_pct1(s.collision)} "
+            f"| {_signed(s.collision_delta_pts)} | {s.lost} / {s.gained} "
+            f"| {s.new_collisions} / {s.cleared} |"
+        )
+    notes = []
+    for s in stats:
+        if s.new_collision_worlds:
+            shown = ", ".join(f"{name} (seed {seed}: {why})"
+                              for name, seed, why in s.new_collision_worlds[:worlds])
+            more = len(s.new_collision_worlds) - worlds
+            notes.append(f"- {s.suite} / {s.label}: {shown}"
+                         + (f", and {more} more" if more > 0 else ""))
+    text = "\n".join(lines) + "\n"
+    if notes:
+        text += "\nWorlds where the fault added a collision:\n\n" + "\n".join(notes) + "\n"
+    return text
+
+
+_FAULT_NOTES = """\
+Each fault variant (`entry = "apfnav.sim.navigation:with_faults"`, its faults in `params`)
+is paired with the variant of the same suite, controller and overrides that sets no
+fault (its label under "ref"), run for run: same world (`scenario_hash`) and seed, so the
+worlds and the sensor's random numbers are the same and only the fault differs. "Lost /
+gained": pairs the fault-free run succeeded in and the faulty one did not, and the
+reverse; "new / cleared collisions" likewise for collisions. Δ: the fault's rate minus
+the reference's, percentage points.
+"""
+
+
 _COLLISION_NOTES = """\
 The part of the obstacle hit: the sensor returns within {near:g} m of the impact point
 (the surface point nearest the vehicle when it collided). "Seen": some return of the run
@@ -489,6 +696,33 @@ def provenance_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+_VARIANT_NAME = re.compile(r"^[a-z0-9_]+-(?P<variant>[A-Za-z0-9_.-]+)-\d+$")
+
+
+def _variant_of(row: dict[str, Any]) -> str:
+    """The variant of a generated world (the ``variant`` generator parameter, which names
+    it ``<generator>-<variant>-<seed>``), or ""."""
+    m = _VARIANT_NAME.match(str(row.get("scenario", "")))
+    return m.group("variant") if m else ""
+
+
+def by_variant(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``rows`` with the ``suite`` of each run renamed ``suite [variant, 3D]`` in a suite
+    whose runs have more than one (variant, dimension): the report's rows never pool 2D
+    with 3D runs, or one vehicle and sensor variant with another (copies; others as is)."""
+    groups: dict[str, set[tuple[str, int]]] = {}
+    for r in rows:
+        groups.setdefault(r["suite"], set()).add((_variant_of(r), int(r["dimension"])))
+    out = []
+    for r in rows:
+        if len(groups[r["suite"]]) > 1:
+            variant = _variant_of(r)
+            tag = f"{variant}, {int(r['dimension'])}D" if variant else f"{int(r['dimension'])}D"
+            r = {**r, "suite": f"{r['suite']} [{tag}]"}
+        out.append(r)
+    return out
+
+
 def write_report(
     db: str | os.PathLike[str],
     out: str | os.PathLike[str] = "report",
@@ -511,6 +745,7 @@ def write_report(
         errors = store.errors()
     if not rows:
         raise ReportError(f"{db}: no runs stored yet")
+    rows = by_variant(rows)
     stats = summarize(rows, reference)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -532,6 +767,10 @@ def write_report(
     barn = barn_section(rows)  # the BARN table (score, DWA beside) when there are BARN runs
     if barn:
         parts.append("\n" + barn)
+    faults = fault_table(fault_pairs(rows))  # when the results hold fault variants
+    if faults:
+        parts.append("\n## Paired against the fault-free variant\n\n" + faults + "\n"
+                     + _FAULT_NOTES)
     parts.append("\n## What made the runs\n\n" + provenance_table(rows)
                  + "\nEach run's resolved configuration (every controller parameter after "
                  "defaults and vehicle hints) is in the `config_json` column of the exports.\n")

@@ -38,7 +38,6 @@ from typing import Any
 
 import numpy as np
 
-from apfnav.control.presets import preset, preset_difference
 from apfnav.errors import ConfigError
 from apfnav.experiments.suites import RunSpec
 from apfnav.experiments.suites.identity import backend, run_identity
@@ -46,8 +45,6 @@ from apfnav.scenarios import Scenario
 from apfnav.sim.controllers import names, resolve
 
 __all__ = [
-    "BARN_CONTROLLER",
-    "CLUTTER_OVERRIDES",
     "CONTROLLER_PRESETS",
     "SUITE_NAME",
     "DEFAULT_NOISE_STD",
@@ -82,18 +79,12 @@ GOAL_TOLERANCE = 1.0
 DEFAULT_NOISE_STD = 0.01
 """Range noise of the LiDAR, m (one standard deviation)."""
 
-#: The ground-robot parameter set, the same for every BARN world: preset ``"barn"`` of
-#: :mod:`apfnav.presets` (a new dict).
-BARN_CONTROLLER: dict[str, Any] = preset("barn")
-
-#: The clutter extensions of the controller, on top of :data:`BARN_CONTROLLER`: what preset
-#: ``"barn-clutter"`` of :mod:`apfnav.presets` adds to ``"barn"``.
-CLUTTER_OVERRIDES: dict[str, Any] = preset_difference("barn-clutter", "barn")
-
 #: Controller labels of ``apfnav barn``: label -> (controller name, config overrides).
+#: ``potential`` is the design for BARN's robot and LiDAR (no hand-picked set: the
+#: default of every scenario); ``paper`` the paper's literal logic on the same robot.
 CONTROLLER_PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
     "potential": ("potential", {}),
-    "potential-clutter": ("potential", dict(CLUTTER_OVERRIDES)),
+    "paper": ("potential", {"preset": "paper"}),
     "plain": ("plain", {}),
 }
 
@@ -225,9 +216,9 @@ def barn_scenario(
     and time limit (100 s) are the benchmark's; the vehicle is the ``unicycle`` (radius
     0.22 m, 2 m/s, 2 rad/s); the sensor a ``lidar`` (``fov_deg``, ``rays``,
     ``sensor_range`` m, ``noise_std`` m). ``controller`` replaces the scenario's
-    ``[controller]`` table (default :data:`BARN_CONTROLLER`).
+    ``[controller]`` table (default: none, the design for the robot and the LiDAR).
     """
-    table = dict(BARN_CONTROLLER if controller is None else controller)
+    table = dict({} if controller is None else controller)
     return _scenario(_index(i), int(rays), float(fov_deg), float(sensor_range),
                      float(noise_std), float(dt), float(controller_rate),
                      tuple(sorted(table.items())))
@@ -342,7 +333,7 @@ def controller_preset(label: str) -> tuple[str, dict[str, Any]]:
 
 
 def barn_suite(worlds: Iterable[int] | str = "0-299",
-               controllers: Iterable[str] | str = ("potential", "potential-clutter", "plain"),
+               controllers: Iterable[str] | str = ("potential", "paper", "plain"),
                seeds: Iterable[int] = (0,)) -> BarnSuite:
     """A :class:`BarnSuite`; ``worlds`` as indices or text for :func:`parse_worlds`,
     ``controllers`` labels of :data:`CONTROLLER_PRESETS`, registered controllers or

@@ -35,6 +35,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from apfnav.control.config import ControllerConfig
+from apfnav.control.plain import PlainConfig
+from apfnav.control.presets import check_preset
 from apfnav.errors import ConfigError, ScenarioError, SuiteError
 from apfnav.experiments.suites.identity import backend, run_identity
 from apfnav.scenarios import bounds as lim
@@ -109,6 +112,12 @@ def override_problems(controller: str, overrides: dict[str, Any]) -> list[Proble
     if cls is None:  # a user's factory: its signature must take the parameters
         return [("", msg.split(": ", 1)[-1]) for msg in _entry(controller).param_problems(
             overrides)]
+    if "preset" in overrides and cls in (ControllerConfig, PlainConfig):
+        try:
+            check_preset(overrides["preset"])
+        except ConfigError as exc:
+            return [("preset", str(exc))]
+        overrides = {k: v for k, v in overrides.items() if k != "preset"}
     return table_problems(cls, overrides)
 
 

@@ -34,7 +34,13 @@ import numpy as np
 
 from apfnav.control.limits import MAX_SPEED, MAX_VEHICLE_RADIUS, MIN_LENGTH, MIN_SPEED
 from apfnav.errors import ConfigError, InputError
-from apfnav.sim.autopilot import HeadingDepthAutopilot
+from apfnav.sim.autopilot import (
+    MAX_RESPONSE,
+    MIN_RESPONSE,
+    HeadingDepthAutopilot,
+    course_direction,
+    response_gains,
+)
 from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
 from apfnav.sim.vehicles._codegen import sum_source
@@ -287,6 +293,17 @@ class AUV:
             ``ceil(dt / max_substep)`` equal RK4 substeps, each with one autopilot update.
         autopilot: a :class:`HeadingDepthAutopilot` (default one is built from ``params``
             and ``fin_max``). It is owned by the vehicle and reset with it.
+        course_compensation: steer the course over ground (default False: the heading).
+            When True and the current has a horizontal part, every commanded direction
+            is taken as the wanted course over ground and the autopilot's heading
+            set-point gets the crab angle that cancels the current across it
+            (:func:`~apfnav.sim.autopilot.course_direction`, with the horizontal speed
+            through the water ``u cos(pitch)`` at the start of each substep), as integral
+            line-of-sight guidance converges to. In still water it changes nothing.
+        autopilot_speed: response factor of the default autopilot, in [0.5, 2]
+            (dimensionless; :func:`~apfnav.sim.autopilot.response_gains`: its heading and
+            pitch loops respond this many times as fast; 1, the default, is the tuned
+            autopilot exactly). Only without an ``autopilot``.
 
     Actuators ``("rudder", "elevator", "thrust")``: fin angles in rad (rudder > 0 turns to
     port, i.e. yaw increases; elevator > 0 pitches the nose down, Prestero's signs) and
@@ -309,6 +326,8 @@ class AUV:
         min_speed: float = 1.2,
         max_substep: float = 0.05,
         autopilot: HeadingDepthAutopilot | None = None,
+        course_compensation: bool = False,
+        autopilot_speed: float = 1.0,
     ) -> None:
         if not isinstance(params, (AUVParams, FossenAUVParams)):
             raise ConfigError(
@@ -355,8 +374,12 @@ class AUV:
             raise ConfigError(
                 f"max_substep must be <= 0.1 s for RK4 stability, got {max_substep!r}"
             )
+        k = finite_number(autopilot_speed, "autopilot_speed", low=MIN_RESPONSE,
+                          high=MAX_RESPONSE)
+        gains = {} if k == 1.0 else response_gains(k)
         if autopilot is None:
             autopilot = HeadingDepthAutopilot(
+                **gains,
                 # the heading reference may slew a quarter faster than the vehicle can turn
                 heading_rate_max=1.25 * self.speed / params.turn_radius,
                 fin_max=self.fin_max,
@@ -364,15 +387,25 @@ class AUV:
                 thrust_min=params.thrust_min,
                 thrust_max=params.thrust_max,
             )
+        elif gains:
+            raise ConfigError("autopilot_speed: only for the default autopilot (give the "
+                              "autopilot its own gains instead)")
         elif not isinstance(autopilot, HeadingDepthAutopilot):
             raise ConfigError(
                 f"autopilot must be a HeadingDepthAutopilot or None, got {type(autopilot).__name__}"
             )
         self.autopilot = autopilot
+        if not isinstance(course_compensation, bool):
+            raise ConfigError(f"course_compensation must be true or false, got "
+                              f"{course_compensation!r}")
         self.energy_weights = np.array([1.0, 1.0, 1.0 / (params.thrust_max - params.thrust_min)])
         self.energy_weights.setflags(write=False)
         cx, cy, cz = cur.tolist()
         self._cur_world = (cx, cy, cz)
+        #: compensate the crab angle: only with a horizontal current (bit-identical runs
+        #: in still water or a vertical current)
+        self.course_compensation = course_compensation
+        self._crab = course_compensation and (cx != 0.0 or cy != 0.0)
         self._rhs = make_rhs(params, (cx, -cy, -cz))
         self._state: VehicleState | None = None
         self.reset(np.zeros(3))
@@ -455,8 +488,9 @@ class AUV:
             vh2 = vx * vx + vy * vy
             gamma = math.atan2(vz, math.sqrt(vh2)) if vh2 + vz * vz > 1e-8 else theta
             qs_rc = q * sph + r * cph
+            dc = course_direction(d, cx, cy, u * cth) if self._crab else d
             # world conventions: yaw = -psi, yaw rate = -psi_dot, pitch = theta
-            rc, sc, tc = ap(d, u_cmd, -psi, theta, -qs_rc / cth, q * cph - r * sph, gamma, u, h)
+            rc, sc, tc = ap(dc, u_cmd, -psi, theta, -qs_rc / cth, q * cph - r * sph, gamma, u, h)
             self._actuate(rc, sc, tc, h)
             self._integrate(h)
         self._t = t_end
@@ -562,5 +596,6 @@ class AUV:
         return (
             f"AUV(params={self.params.name!r}, speed={self.speed}, radius={self.radius}, "
             f"current={self.current.tolist()}, fin_max={self.fin_max:.4f}, "
-            f"fin_rate={self.fin_rate:.4f}, thrust_tau={self.thrust_tau})"
+            f"fin_rate={self.fin_rate:.4f}, thrust_tau={self.thrust_tau}"
+            + (", course_compensation=True)" if self.course_compensation else ")")
         )

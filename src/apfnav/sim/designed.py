@@ -1,0 +1,87 @@
+"""The designed parameter set of a scenario: the default of every simulated run.
+
+:func:`scenario_design` identifies the scenario's vehicle in the simulator
+(:func:`apfnav.sim.identify.identify`: turning circle, zig-zag and pitch steps with its own
+autopilot, in still water: a current is a fact of the world, not of the vehicle), reads
+its sensor's profile and returns :func:`apfnav.control.design.design` of the two. The
+result is cached per (vehicle table, sensor table, dimension): a suite of many worlds
+with one vehicle identifies it once per process. Units: m, s, rad.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+from apfnav.control.design import Design, design
+from apfnav.errors import ApfnavError, ConfigError
+
+__all__ = ["design_warnings", "scenario_design", "scenario_profiles"]
+
+_CACHE: dict[tuple[str, str, int], Design] = {}
+
+
+def _key(scenario: Any) -> tuple[str, str, int]:
+    def dump(spec: Any) -> str:
+        fn = getattr(spec, "model_dump_json", None)
+        return fn() if callable(fn) else repr(spec)
+
+    return dump(scenario.vehicle), dump(scenario.sensor), int(scenario.dimension)
+
+
+def scenario_profiles(scenario: Any) -> tuple[Any, Any]:
+    """(:class:`~apfnav.control.profiles.VehicleProfile`,
+    :class:`~apfnav.control.profiles.SensorProfile`) of ``scenario``'s vehicle (identified
+    in still water, at the start pose) and sensor.
+
+    Raises:
+        ConfigError: the vehicle's trials cannot be flown or fitted.
+    """
+    from apfnav.sim.build import make_vehicle
+    from apfnav.sim.identify import identify, sensor_profile
+    from apfnav.sim.sensor_build import make_sensor
+
+    still = scenario
+    vehicle_spec = scenario.vehicle
+    if getattr(vehicle_spec, "current", None) is not None:
+        still = scenario.model_copy(
+            update={"vehicle": vehicle_spec.model_copy(update={"current": None})})
+    try:
+        profile, _ = identify(make_vehicle(still))
+    except (ApfnavError, ValueError, FloatingPointError) as exc:
+        raise ConfigError(f"vehicle: the design needs the vehicle's manoeuvring trials, which "
+                          f"failed: {exc}; give the [controller] parameters yourself, or "
+                          "preset = \"paper\"") from None
+    return profile, sensor_profile(make_sensor(scenario))
+
+
+def scenario_design(scenario: Any) -> Design:
+    """The :class:`~apfnav.control.design.Design` for ``scenario``'s vehicle and sensor
+    (cached; see the module docstring)."""
+    key = _key(scenario)
+    found = _CACHE.get(key)
+    if found is None:
+        found = design(*scenario_profiles(scenario))
+        _CACHE[key] = found
+    return found
+
+
+def design_warnings(scenarios: Iterable[Any]) -> list[tuple[str, str]]:
+    """``(where, warning)`` of the feasibility of each distinct vehicle and sensor among
+    ``scenarios`` (:attr:`~apfnav.control.design.Design.warnings`: geometry, fixed before
+    any run), in order of first appearance; ``where`` names the first scenario with that
+    vehicle and sensor (and how many more share it). A design that cannot be made is a
+    warning too (the runs that need it will fail with the same message)."""
+    firsts: dict[tuple[str, str, int], list[Any]] = {}
+    for sc in scenarios:
+        firsts.setdefault(_key(sc), []).append(sc)
+    out: list[tuple[str, str]] = []
+    for same in firsts.values():
+        where = same[0].name + (f" (and {len(same) - 1} more with its vehicle and sensor)"
+                                if len(same) > 1 else "")
+        try:
+            warnings = scenario_design(same[0]).warnings
+        except ConfigError as exc:
+            warnings = (f"no design: {exc}",)
+        out += [(where, w) for w in warnings]
+    return out
