@@ -137,3 +137,20 @@ def test_free_constants_are_one_read_only_table():
     # seeded from preset auv: the REMUS balance distance is sqrt(0.3) x 20.8 m
     b = FREE_CONSTANTS["balance_fraction"] * (20.8 + 1.5 * 1.7)
     assert b == pytest.approx(math.sqrt(0.3) * 20.8, rel=0.02)
+
+
+def test_the_reachable_clearance_counts_half_the_beam_gap_at_the_turn_away_distance():
+    from apfnav.control.design import design
+    from apfnav.control.feasibility import feasibility, level_spacing
+    from apfnav.control.profiles import NAMED_VEHICLES, SensorProfile
+
+    remus = NAMED_VEHICLES["remus100"]
+    fls = SensorProfile.forward_looking(30.0)
+    assert level_spacing(fls) == pytest.approx(math.radians(5.0))
+    assert level_spacing(SensorProfile.paper_beams(30.0)) == 0.0  # one level beam
+    assert level_spacing(SensorProfile(range=8.0, kind="omni")) == 0.0
+    d_w = feasibility(remus, fls).wall_distance
+    want = remus.hull_radius + remus.lag_distance + 0.5 * d_w * math.radians(5.0)
+    assert design(remus, fls).values["reach_clearance"] == pytest.approx(want)
+    coarse = SensorProfile(range=30.0, beams_deg=[(a, 0.0) for a in range(-60, 61, 10)])
+    assert design(remus, coarse).values["reach_clearance"] > want  # wider gaps, more margin

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import tomllib
 
+import numpy as np
 import pytest
 
 from apfnav.control.config import ControllerConfig
@@ -57,7 +59,6 @@ def test_the_weight_balances_a_hull_wide_obstacle_at_the_balance_clearance():
     h, merge = c.body_radius, c.merge_distance
     s_b = FREE_CONSTANTS["scan_balance_hulls"] * h
     n = round(2 * h / merge)
-    import numpy as np
     # n coordinates side by side, all at hull clearance s_b straight ahead
     ys = np.linspace(-0.5, 0.5, n) * 1e-9
     off = np.column_stack([np.full(n, h + s_b), ys])
@@ -122,7 +123,6 @@ def test_scan_constants_are_named_and_replaceable():
 
 
 def test_the_scan_design_is_a_valid_config_and_reads_back():
-    import tomllib
     d = design(JACKAL, LIDAR)
     assert ControllerConfig().with_overrides(**d.values) == d.config
     back = ControllerConfig.from_table(tomllib.loads(d.toml())["controller"])

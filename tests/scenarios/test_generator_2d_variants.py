@@ -27,8 +27,8 @@ JACKAL = dict(vehicle="unicycle", sensor="lidar", sensor_range=30.0, distance=10
 def test_the_unicycle_variant_is_barns_robot():
     assert (UNICYCLE_SPEED, UNICYCLE_RADIUS) == (barn.TOP_SPEED, barn.ROBOT_RADIUS)
     b = barn.barn_scenario(0)
-    assert (UNICYCLE_DT, UNICYCLE_RATE) == (b.dt, b.controller_rate)
-    assert LIDAR_RAYS == b.sensor.rays
+    assert (b.dt, b.controller_rate) == (UNICYCLE_DT, UNICYCLE_RATE)
+    assert b.sensor.rays == LIDAR_RAYS
 
 
 @pytest.mark.parametrize("name", TWO_D)

@@ -125,7 +125,8 @@ def tune_cmd(
                    f"{study}; run the same command again to resume", err=True)
         raise typer.Exit(EXIT_TERMINATED if term else EXIT_INTERRUPTED) from None
     s = res.summary
-    typer.echo(f"{s.ran} trials run ({s.pruned} pruned), {s.finished} in {study}; "
+    typer.echo(f"{s.ran} trial{'' if s.ran == 1 else 's'} run ({s.pruned} pruned), "
+               f"{s.finished} in {study}; "
                f"{s.runs} runs in {s.wall_s:.1f} s"
                + (f"; re-ran interrupted trial(s) {s.recovered}" if s.recovered else ""),
                err=True)

@@ -242,12 +242,6 @@ class ControllerConfig:
     reach_barrier: float = 10.0
     reach_carry_turn: bool = False
     reach_truncate: bool = False
-    sweep_amplitude: float = 0.0
-    sweep_period: float = 20.0
-    guard_distance: float = 0.0
-    guard_radius: float = 20.0
-    guard_delay: float = 0.0
-    guard_clearance: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -628,10 +622,6 @@ _RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "escape_bias": _COST,
     "escape_growth": (1.0, True, MAX_GROWTH, True),
     "virtual_obstacle_gain": _COST,
-    "sweep_amplitude": (0.0, True, 0.5 * math.pi, True),
-    "sweep_period": (0.0, False, MAX_DURATION, True),
-    "guard_distance": _CLEARANCE,
-    "guard_delay": _CLEARANCE,
 }
 
 

@@ -45,8 +45,6 @@ from apfnav.control.motion import body_axis, heading_reference
 from apfnav.control.obstacles import make_obstacles
 from apfnav.control.plain import PlainPotential
 from apfnav.control.speed import SpeedControl
-from apfnav.control.guard import TurnGuard
-from apfnav.control.sweep import Sweep
 from apfnav.control.weights import WeightKernel, destination_weight
 from apfnav.errors import ConfigError
 
@@ -98,9 +96,6 @@ class AvoidanceController(ControllerBase):
             self.dimension, p.speed_clearance, p.slow_clearance,
             p.body_radius + p.speed_margin, p.body_radius, p.min_speed,
         ) if p.speed_clearance > 0.0 else None
-        self.sweep = Sweep(p.sweep_amplitude, p.sweep_period) if p.sweep_amplitude > 0.0 else None
-        self.guard = TurnGuard(p.guard_distance, p.guard_radius, p.guard_delay,
-                               p.guard_clearance) if p.guard_distance > 0.0 else None
         self.reset()
 
     @property
@@ -163,25 +158,12 @@ class AvoidanceController(ControllerBase):
             elif r_d > p.escape_distance:
                 escape.decay(x)
         d = self._last = descent.refine(self._finish(v, g), s, not escape.active, len(memory))
-        if self.sweep is not None and not escape.active:
-            d = self.sweep(d, t)
-        if self.guard is not None and not escape.active and obs.count:
-            d = self.guard(d, body_axis(state, heading), self._guard_offsets(x))
         # 6. the speed
         speed = 1.0
         if self.speed_control is not None and obs.count:
             speed = self.speed_control(s.solid, d, body_axis(state, heading))
         w_used = w_d * p.escape_goal_factor if escape.active and not escaping else w_d
         return Command(d, escape.mode, float(w_used), len(memory), escape.count, speed)
-
-    def _guard_offsets(self, x: np.ndarray) -> np.ndarray:
-        """Sensed (not virtual), confirmed stored coordinates minus the position ``x``,
-        (M, D), m."""
-        memory = self.memory
-        keep = ~memory.virtual
-        if self._p.confirm_hits > 1:
-            keep &= memory.counts >= self._p.confirm_hits
-        return memory.offsets_from(x)[keep]
 
     def _last_or(self, fallback: np.ndarray) -> np.ndarray:
         return self._last if self._last is not None else fallback

@@ -34,7 +34,7 @@ from apfnav.control.config import (
     ResolvedConfig,
     nested_table,
 )
-from apfnav.control.feasibility import Feasibility, feasibility
+from apfnav.control.feasibility import Feasibility, feasibility, level_spacing
 from apfnav.control.profiles import SensorProfile, VehicleProfile
 from apfnav.errors import ConfigError, unknown_names
 
@@ -73,24 +73,38 @@ FREE_CONSTANTS: Mapping[str, float] = MappingProxyType({
     # Smallest commanded speed fraction of a vehicle that can stop (preset
     # 0.1 clutter set: 0.02); a vehicle that cannot stop gets its lowest speed / cruise.
     "min_speed_stop": 0.02,
+    # Memory scales with the reachable descent (a turner whose sensor sees where its
+    # avoiding turn goes): merge_distance in hull radii and forget_distance in sensor
+    # ranges. Fitted on benchmarks/suites/design-training-fls.toml (block seeds 900-902,
+    # REMUS 100 with the forward-looking sonar, 65 worlds): 3 h and 0.5 S -> 65/65
+    # arrived, none collided; 2 h and D_w (the gradient descent's rule) -> 63/65, 2
+    # collided. Weak evidence (two worlds), the best there was.
+    "reach_merge_hulls": 3.0,
+    "reach_forget_ranges": 0.5,
     # --- the scan rule: a vehicle that stops and turns on the spot with a dense planar
-    # scan (_scan_rule). Fitted on the training worlds of
+    # scan (_scan_rule). Chosen on the training worlds of
     # benchmarks/suites/design-training-2d.toml (generator blocks 910-913: the BARN-class
-    # unicycle and LiDAR in random circles and polygons), never on BARN.
+    # unicycle and LiDAR through random circles and polygons, 40 worlds), never on BARN:
+    # each value below is the best of the one-at-a-time sweep given (arrivals of 40);
+    # none of the alternatives did better than 33/40.
     # merge_distance in hull radii: a stored coordinate is off the surface it stands for
     # by at most this, so a passage keeps its width to within a fraction of the hull.
+    # Training: 0.35 -> 31, 0.5 -> 33, 0.7 -> 33 (kept the finer).
     "scan_merge_hulls": 0.5,
     # Balance clearance in hull radii: an obstacle as wide as the hull (2h / merge_distance
     # coordinates) pushes as hard as the far goal pulls at this hull clearance.
+    # Training: 0.7 -> 28, 1.0 -> 33, 1.4 -> 32 and a collision.
     "scan_balance_hulls": 1.0,
     # influence_distance in turn-away distances D_w = L + h (the paper's 1.5, of the
     # sensor range there, applied to the distance the vehicle needs to stop and turn).
+    # Training: 1.25 -> 28, 1.5 -> 33, 2.0 -> 32.
     "scan_influence_walls": 1.5,
     # forget_distance in influence distances: a passed coordinate is kept until the
-    # vehicle is this many influences beyond it.
+    # vehicle is this many influences beyond it. Training: 2 -> 33, 4 -> 32, 8 -> 32.
     "scan_forget_influences": 2.0,
     # deadlock_window: the time to go this many times round an obstacle at the influence
     # distance (2 pi x influence / v each), plus the heading lag.
+    # Training: 0.7 -> 32, 1.0 -> 33, 1.5 -> 30.
     "scan_window_turns": 1.0,
 })
 """The free constants of the method, name -> value (dimensionless). Seeded from today's
@@ -247,11 +261,21 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
             f"{c['path_fraction']:g} x D_w = {c['path_fraction']:g} x {d_w:.2f} m: an obstacle "
             "that far off the line to the goal is passed by a gentle turn")
     # memory
-    put("merge_distance", 2.0 * h, f"the hull's diameter 2h = {2 * h:.2f} m: the vehicle "
-                                   "cannot pass between two points closer than that")
-    put("forget_distance", max(d_w, f["forget_distance"] * s),
-        f"max(D_w = {d_w:.2f} m, {f['forget_distance']:g} x S): a passed obstacle farther "
-        "behind is seen again in time if the vehicle turns back")
+    if reachable:
+        merge = c["reach_merge_hulls"] * h
+        put("merge_distance", merge,
+            f"reachable descent: {c['reach_merge_hulls']:g} x h = {merge:.2f} m (fitted on "
+            "training worlds: the paths are scored against fewer, coarser points)")
+        forget = c["reach_forget_ranges"] * s
+        put("forget_distance", forget,
+            f"reachable descent: {c['reach_forget_ranges']:g} x S = {forget:.2f} m (fitted "
+            "on training worlds; the paths look ahead, the sensor sees what is there)")
+    else:
+        put("merge_distance", 2.0 * h, f"the hull's diameter 2h = {2 * h:.2f} m: the "
+                                       "vehicle cannot pass between two points closer")
+        put("forget_distance", max(d_w, f["forget_distance"] * s),
+            f"max(D_w = {d_w:.2f} m, {f['forget_distance']:g} x S): a passed obstacle "
+            "farther behind is seen again in time if the vehicle turns back")
     put("pin_radius", s, "the sensor range: what it sees is kept during an escape")
     # deadlock and escape
     quarter = math.inf if spot else 0.5 * math.pi * r / v
@@ -284,7 +308,13 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
         put("reach_delay", big_l, f"the lag run L = v x lag = {big_l:.2f} m")
         put("reach_horizon", big_l + math.pi * r,
             f"L + half a turn, pi R = {math.pi * r:.1f} m")
-        put("reach_clearance", h + big_l, "hull plus lag run: the predicted path's error")
+        gap = level_spacing(sensor)
+        margin = 0.5 * d_w * gap
+        put("reach_clearance", h + big_l + margin,
+            f"hull + lag run (the predicted path's error) + half the "
+            f"{math.degrees(gap):.1f} deg between neighbouring beams at D_w = {d_w:.1f} m "
+            f"({margin:.2f} m: a surface between two beams comes that much closer than "
+            "any return)")
         put("reach_carry_turn", big_l > 0.0, "the lag run follows the turn the vehicle is "
                                              "in" if big_l > 0 else "no lag")
         put("reach_truncate", True, "no progress counted through an obstacle")

@@ -123,6 +123,20 @@ def level_azimuth(sensor: SensorProfile) -> float:
     return max(level, default=0.0)
 
 
+def level_spacing(sensor: SensorProfile) -> float:
+    """The widest angle between two neighbouring beams seen at the vehicle's own depth
+    (beams within 1 deg of the horizontal, sorted by azimuth), rad: a surface between two
+    such beams can come closer than any return by up to half that angle times its
+    distance. 0 for fewer than two level beams, and for an all-round sensor or a lidar
+    (their rays are dense: the design does not need it)."""
+    if sensor.kind != "beams":
+        return 0.0
+    level = sorted(a for a, (_, e) in zip(sensor.azimuths, sensor.beams_deg, strict=True)
+                   if abs(e) <= LEVEL_TOLERANCE_DEG)
+    gaps = [b - a for a, b in zip(level, level[1:], strict=False) if b - a > 1e-12]
+    return max(gaps, default=0.0)
+
+
 @dataclass(frozen=True)
 class Feasibility:
     """The geometric figures of avoidance for one vehicle and one sensor (m, rad).

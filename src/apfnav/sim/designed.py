@@ -14,6 +14,7 @@ from collections.abc import Iterable
 from typing import Any
 
 from apfnav.control.design import Design, design
+from apfnav.control.profiles import SensorProfile
 from apfnav.errors import ApfnavError, ConfigError
 
 __all__ = ["design_warnings", "scenario_design", "scenario_profiles"]
@@ -32,7 +33,8 @@ def _key(scenario: Any) -> tuple[str, str, int]:
 def scenario_profiles(scenario: Any) -> tuple[Any, Any]:
     """(:class:`~apfnav.control.profiles.VehicleProfile`,
     :class:`~apfnav.control.profiles.SensorProfile`) of ``scenario``'s vehicle (identified
-    in still water, at the start pose) and sensor.
+    in still water, at the start pose) and sensor (its working beams: ``dead_beams`` left
+    out).
 
     Raises:
         ConfigError: the vehicle's trials cannot be flown or fitted.
@@ -52,7 +54,15 @@ def scenario_profiles(scenario: Any) -> tuple[Any, Any]:
         raise ConfigError(f"vehicle: the design needs the vehicle's manoeuvring trials, which "
                           f"failed: {exc}; give the [controller] parameters yourself, or "
                           "preset = \"paper\"") from None
-    return profile, sensor_profile(make_sensor(scenario))
+    sensor = sensor_profile(make_sensor(scenario))
+    dead = set(getattr(scenario.sensor, "dead_beams", ()) or ())
+    if dead and sensor.kind == "beams":  # design for the beams that work
+        alive = [b for i, b in enumerate(sensor.beams_deg) if i not in dead]
+        if not alive:
+            raise ConfigError("sensor.dead_beams: every beam is dead; the design needs one "
+                              "that returns")
+        sensor = SensorProfile(range=sensor.range, beams_deg=alive)
+    return profile, sensor
 
 
 def scenario_design(scenario: Any) -> Design:

@@ -333,6 +333,9 @@ class SuiteSpec(_Model):
     seeds: Any = Field(default=(0,), description="seeds of the runs (count or list)")
     scenarios: list[ScenarioEntry] = Field(min_length=1, description="[[scenarios]] tables")
     controllers: list[ControllerEntry] = Field(min_length=1, description="[[controllers]] tables")
+    tune: dict[str, Any] | None = Field(
+        None, description="[tune] table of `apfnav tune` (train, holdout: world index "
+                          "ranges); read by apfnav tune, ignored by a batch")
 
     # field validators, not the model validator: they run even when another key (an
     # entry, say) is malformed, so every problem of the file is reported at once
