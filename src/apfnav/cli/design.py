@@ -4,7 +4,7 @@
 
     apfnav design --vehicle auv --sensor paper [--range 30]
     apfnav design --profile apfnav-identify/profile.toml --sensor fls --range 40
-    apfnav design --vehicle unicycle --sensor lidar --range 10 --fov 270
+    apfnav design --vehicle unicycle --sensor lidar --range 10 --fov 270 --rays 720
 
 prints the ``[controller]`` table (TOML, the file form of a scenario's ``[controller]``),
 the reasons table (parameter, value, reason) and the feasibility figures and warnings
@@ -55,15 +55,18 @@ def read_profile(path: Path) -> Any:
         raise ConfigError(f"--profile: {path}: {exc}") from None
 
 
-def sensor_from_options(kind: str, range_m: float | None, fov: float | None) -> Any:
+def sensor_from_options(kind: str, range_m: float | None, fov: float | None,
+                        rays: int | None = None) -> Any:
     """The :class:`~apfnav.control.profiles.SensorProfile` of ``--sensor``, ``--range``
-    (m, default 30) and ``--fov`` (deg, lidar only)."""
+    (m, default 30), ``--fov`` (deg, lidar only) and ``--rays`` (lidar only)."""
     from apfnav.control.profiles import SensorProfile
 
     if kind not in SENSORS:
         raise ConfigError(f"--sensor: expected one of {', '.join(SENSORS)}, got {kind!r}")
     if fov is not None and kind != "lidar":
         raise ConfigError(f"--fov: only --sensor lidar takes a field of view, not {kind!r}")
+    if rays is not None and kind != "lidar":
+        raise ConfigError(f"--rays: only --sensor lidar takes a ray count, not {kind!r}")
     rng = DEFAULT_RANGE if range_m is None else range_m
     check_range("--range", rng, MIN_LENGTH, MAX_SENSOR_RANGE, unit="m")
     try:
@@ -73,10 +76,12 @@ def sensor_from_options(kind: str, range_m: float | None, fov: float | None) -> 
             return SensorProfile.forward_looking(rng)
         if kind == "omni":
             return SensorProfile(range=rng, kind="omni")
-        return SensorProfile(range=rng, kind="lidar", fov_deg=fov)
+        extra = {} if rays is None else {"rays": rays}
+        return SensorProfile(range=rng, kind="lidar", fov_deg=fov, **extra)
     except ConfigError as exc:
         text = str(exc)
-        option = "--fov" if "fov_deg" in text else "--range"
+        option = ("--fov" if "fov_deg" in text else "--rays" if "rays" in text
+                  else "--range")
         raise ConfigError(f"{option}: {text.split(': ', 1)[-1]}") from None
 
 
@@ -105,15 +110,20 @@ def design_cmd(
         float | None,
         typer.Option("--fov", help="Lidar field of view, deg (default 270)."),
     ] = None,
+    rays: Annotated[
+        int | None,
+        typer.Option("--rays", help="Lidar rays over the field of view (default 720)."),
+    ] = None,
 ) -> None:
-    """Design controller parameters from a vehicle profile and a sensor (not the default
-    anywhere): prints the [controller] table, the reasons and the warnings."""
+    """Design controller parameters from a vehicle profile and a sensor (what every
+    simulated scenario uses by default): prints the [controller] table, the reasons and
+    the warnings."""
     from apfnav.control.design import design
 
     if (vehicle is None) == (profile is None):
         raise ConfigError("--vehicle: give either --vehicle PRESET or --profile FILE"
                           + (", not both" if vehicle is not None else ""))
-    sen = sensor_from_options(sensor, range_m, fov)
+    sen = sensor_from_options(sensor, range_m, fov, rays)
     if vehicle is not None:
         from apfnav.sim import identify as ident
 
@@ -127,7 +137,7 @@ def design_cmd(
         source = str(profile)
     d = design(veh, sen)
     typer.echo(f"# Designed from {source} and a {sensor} sensor of {sen.range:g} m "
-               "(apfnav design; not fitted, not a default).")
+               "(apfnav design; the default of a scenario with this vehicle and sensor).")
     typer.echo(d.toml())
     typer.echo(d.table())
     typer.echo("")

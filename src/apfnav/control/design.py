@@ -8,10 +8,12 @@ detection range of the sensor and the dynamic characteristics of the robot".
 :class:`~apfnav.control.config.ControllerConfig`, the designed values, one reason per
 value, the geometric feasibility (:mod:`apfnav.control.feasibility`) and its warnings.
 
-The design is NOT the default of any scenario, suite or preset: nothing in the project
-uses it unless asked (``overrides=design(v, s).values``, ``apfnav design``). Its few free
-constants are in :data:`FREE_CONSTANTS`, seeded from what today's presets imply and not
-yet fitted. The derivation is in ``docs/design.md``. Units: m, s, m/s, rad.
+The design is the default of every simulated scenario
+(:func:`apfnav.sim.designed.scenario_design`: the vehicle identified in the simulator);
+a ``[controller]`` table's keys override it. Its free constants are in
+:data:`FREE_CONSTANTS`, each with where its value comes from (seeded from apfnav 0.1's
+sets, or fitted on named training worlds). The derivation is in ``docs/design.md``.
+Units: m, s, m/s, rad.
 
 Notation: ``v`` cruise speed, ``R`` tightest turning radius, ``L = v * lag`` the lag run,
 ``h`` the hull radius, ``S`` the sensor range, ``D_w`` the distance needed to turn away
@@ -107,9 +109,9 @@ FREE_CONSTANTS: Mapping[str, float] = MappingProxyType({
     # Training: 0.7 -> 32, 1.0 -> 33, 1.5 -> 30.
     "scan_window_turns": 1.0,
 })
-"""The free constants of the method, name -> value (dimensionless). Seeded from today's
-presets (see the comments); to be fitted on training worlds. Everything else follows
-from the profiles, or is the paper's default fraction of the sensor range
+"""The free constants of the method, name -> value (dimensionless): each comment says
+whether it is seeded from an apfnav 0.1 set or fitted on training worlds, and which.
+Everything else follows from the profiles, or is the paper's default fraction of the sensor range
 (:data:`~apfnav.control.config.DERIVED_FROM_SENSOR_RANGE`) where no vehicle fact bears on
 a length."""
 

@@ -21,7 +21,10 @@ is ``model = "fls"``, the named sensor kind with the same 77 beams. The other 3D
 variant parameters (``vehicle``, ``speed``, ``fin_max_deg``, ``autopilot_speed``,
 ``cross_current``, ``course_compensation``, ``sensor_range``, ``variant``; see
 :func:`_variant`) change the vehicle and the sensor, never the obstacles of a seed, and
-add nothing to the world at their defaults. No world carries
+add nothing to the world at their defaults. The 2D generators have their own
+(``vehicle = "unicycle"``, BARN's ground robot with BARN's time step and controller
+rate; ``sensor = "lidar"`` with ``sensor_range``, ``fov_deg`` and ``rays``; ``variant``;
+see :func:`_variant_2d`), under the same rules. No world carries
 hand-picked controller parameters: the design for its vehicle and sensor is the default
 (:func:`apfnav.sim.designed.scenario_design`; with the sonar fan it picks the reachable
 descent). The run's ``duration`` is

@@ -516,7 +516,8 @@ class SensorSpec(_Model):
         if self.model == "omni":
             return SensorProfile(range=self.range, kind="omni")
         if self.model == "lidar":
-            return SensorProfile(range=self.range, kind="lidar", fov_deg=self.fov_deg)
+            return SensorProfile(range=self.range, kind="lidar", fov_deg=self.fov_deg,
+                                 rays=self.rays)
         return SensorProfile(range=self.range,
                              beams_deg=[(b.azimuth_deg, b.elevation_deg) for b in self.beams])
 
