@@ -79,7 +79,7 @@ class BatchInterrupted(KeyboardInterrupt):
 
 
 @contextlib.contextmanager
-def _sigterm_interrupts() -> Iterator[None]:
+def sigterm_interrupts() -> Iterator[None]:
     """While the block runs, SIGTERM raises :class:`BatchInterrupted` in the main thread
     (a second SIGTERM gets the default action). Nothing changes outside the main thread
     or when SIGTERM already has a handler other than the default."""
@@ -604,7 +604,7 @@ def run_batch(
         file that is not a results store. KeyboardInterrupt (Ctrl-C) or BatchInterrupted
         (SIGTERM): after stopping the workers it started and closing the store.
     """
-    with _sigterm_interrupts():
+    with sigterm_interrupts():
         return _run_batch(suite, db, workers, dask, executor, progress, on_result)
 
 

@@ -5,9 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
-import threading
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -115,7 +113,7 @@ def tune(suite: Any, *, trials: int, study: str | os.PathLike[str],
         KeyboardInterrupt: Ctrl-C / SIGTERM, after failing and re-enqueueing the trial in
         flight (the study resumes with the same command).
     """
-    from apfnav.experiments.batch.runner import make_executor
+    from apfnav.experiments.batch.runner import make_executor, sigterm_interrupts
 
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ConfigError(f"--trials: expected an integer >= 1, got {trials!r}")
@@ -177,31 +175,6 @@ def tune(suite: Any, *, trials: int, study: str | os.PathLike[str],
     return result
 
 
-@contextlib.contextmanager
-def sigterm_interrupts() -> Iterator[None]:
-    """While the block runs, SIGTERM raises
-    :class:`~apfnav.experiments.batch.runner.BatchInterrupted` (a KeyboardInterrupt) in
-    the main thread, as ``apfnav batch`` does; a second SIGTERM gets the default action.
-    Nothing changes outside the main thread or when SIGTERM has another handler."""
-    from apfnav.experiments.batch.runner import BatchInterrupted
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.getsignal(signal.SIGTERM)
-    if previous is not signal.SIG_DFL:
-        yield
-        return
-
-    def handler(signum: int, frame: object) -> None:
-        signal.signal(signal.SIGTERM, previous)
-        raise BatchInterrupted(signum)
-
-    signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _mentions_defaults(path: str | os.PathLike[str]) -> bool:
