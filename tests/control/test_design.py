@@ -154,3 +154,19 @@ def test_the_reachable_clearance_counts_half_the_beam_gap_at_the_turn_away_dista
     assert design(remus, fls).values["reach_clearance"] == pytest.approx(want)
     coarse = SensorProfile(range=30.0, beams_deg=[(a, 0.0) for a in range(-60, 61, 10)])
     assert design(remus, coarse).values["reach_clearance"] > want  # wider gaps, more margin
+
+
+def test_false_echoes_make_the_design_confirm_stored_coordinates():
+    from apfnav.control.design import design
+    from apfnav.control.profiles import NAMED_VEHICLES, SensorProfile
+    from apfnav.errors import ConfigError
+
+    remus = NAMED_VEHICLES["remus100"]
+    clean = design(remus, SensorProfile.paper_beams(30.0))
+    assert "confirm_hits" not in clean.values and clean.config.confirm_hits == 1
+    noisy = SensorProfile(range=30.0, beams_deg=SensorProfile.paper_beams().beams_deg,
+                          false_rate=0.01)
+    d = design(remus, noisy)
+    assert d.values["confirm_hits"] == 2 and "false echoes" in d.reasons["confirm_hits"]
+    with pytest.raises(ConfigError, match="SensorProfile.false_rate"):
+        SensorProfile(range=30.0, kind="omni", false_rate=1.5)

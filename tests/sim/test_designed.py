@@ -47,3 +47,16 @@ def test_warnings_name_the_first_scenario_of_each_vehicle_and_sensor_once():
     both = [load_scenario("vertical-3d"), load_scenario("horizontal-3d")]
     out = design_warnings(both)
     assert out and all(w.startswith("vertical-3d (and 1 more") for w, _ in out)
+
+
+def test_the_design_reads_the_sensors_false_echoes_and_a_fault_variant_designs_for_them():
+    from apfnav.sim.navigation import with_faults
+
+    sc = _with("vertical-3d", false_rate=0.01)
+    assert scenario_profiles(sc)[1].false_rate == pytest.approx(0.01)
+    assert potential_config(sc).confirm_hits == 2
+    clean = load_scenario("vertical-3d")
+    assert potential_config(clean).confirm_hits == 1
+    faulted = with_faults.build(clean, {"false_rate": 0.01})
+    assert faulted.controller.config.confirm_hits == 2  # designed for the faulty sonar
+    assert with_faults.build(clean, {"dropout": 0.3}).controller.config.confirm_hits == 1

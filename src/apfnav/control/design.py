@@ -117,7 +117,7 @@ a length."""
 
 _ORDER = ("sensor_range", "reaction_distance", "w_o", "w_d", "influence_distance",
           "near_goal_distance", "approach_distance", "approach_gain", "braking_factor",
-          "path_halfwidth", "merge_distance", "forget_distance", "pin_radius",
+          "path_halfwidth", "merge_distance", "forget_distance", "pin_radius", "confirm_hits",
           "deadlock_window", "min_progress", "escape_distance", "escape_growth",
           "escape_duration", "body_radius", "descent", "reach_horizon", "reach_delay",
           "reach_clearance", "reach_carry_turn", "reach_truncate", "speed_clearance",
@@ -279,6 +279,11 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
             f"max(D_w = {d_w:.2f} m, {f['forget_distance']:g} x S): a passed obstacle "
             "farther behind is seen again in time if the vehicle turns back")
     put("pin_radius", s, "the sensor range: what it sees is kept during an escape")
+    if sensor.false_rate > 0.0:
+        put("confirm_hits", 2,
+            f"the sensor returns false echoes ({sensor.false_rate:.2%} of rays a scan): a "
+            "stored coordinate pushes once seen twice (a false echo is not seen again at "
+            "the same place; a real obstacle costs one scan more)")
     # deadlock and escape
     quarter = math.inf if spot else 0.5 * math.pi * r / v
     turn_time = 0.0 if spot else quarter + lag

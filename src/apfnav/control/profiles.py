@@ -307,6 +307,9 @@ class SensorProfile:
             the simulator's :class:`~apfnav.sim.sensors.LidarSensor`, a Hokuyo UTM-30LX
             class scanner); lidar only. It sets the angular step
             (:attr:`angular_step`): how densely the scan samples an obstacle's outline.
+        false_rate: probability per ray and scan of a spurious return (a fish, bubbles,
+            the sea surface), in [0, 1] (default 0): the design confirms stored
+            coordinates when it is above 0.
 
     Examples::
 
@@ -323,6 +326,7 @@ class SensorProfile:
     kind: str | None = None
     fov_deg: float | None = None
     rays: int | None = None
+    false_rate: float = 0.0
 
     def __post_init__(self) -> None:
         o = "SensorProfile"
@@ -370,6 +374,7 @@ class SensorProfile:
             set_(self, "rays", int(rays))
         elif self.rays is not None:
             raise ConfigError(f"{o}.rays: only kind='lidar' takes a ray count, not {kind!r}")
+        set_(self, "false_rate", _number(o, "false_rate", self.false_rate, 0.0, 1.0, ""))
 
     # ------------------------------------------------------------------ presets
     @classmethod

@@ -61,7 +61,8 @@ def scenario_profiles(scenario: Any) -> tuple[Any, Any]:
         if not alive:
             raise ConfigError("sensor.dead_beams: every beam is dead; the design needs one "
                               "that returns")
-        sensor = SensorProfile(range=sensor.range, beams_deg=alive)
+        sensor = SensorProfile(range=sensor.range, beams_deg=alive,
+                               false_rate=sensor.false_rate)
     return profile, sensor
 
 

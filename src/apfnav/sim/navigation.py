@@ -288,8 +288,20 @@ def _factory(scenario: Any, controller: str = "potential",
               "drift": drift, "drift_heading_deg": drift_heading_deg}
     name, inner_overrides, faults = _split(params)
     _check_dead_beams(scenario, faults.dead_beams, "with_faults")
-    inner = resolve(name).build(scenario, inner_overrides, vehicle)
+    inner = resolve(name).build(_faulted(scenario, faults), inner_overrides, vehicle)
     return FaultedController(inner, faults)
+
+
+def _faulted(scenario: Any, faults: Faults) -> Any:
+    """``scenario`` with the variant's sensor faults in its ``[sensor]`` table: the
+    controller is built (designed) for the sensor the vehicle has, as a team that knows
+    its sonar's false echoes or its dead beam would; the faults themselves are applied
+    to the simulated sensor by :func:`equip`."""
+    changes = dict(faults.sensor_changes)
+    spec = getattr(scenario, "sensor", None)
+    if not changes or spec is None or not hasattr(spec, "model_copy"):
+        return scenario
+    return scenario.model_copy(update={"sensor": spec.model_copy(update=changes)})
 
 
 def _configuration(scenario: Any, params: Mapping[str, Any]) -> dict[str, Any]:
@@ -302,7 +314,7 @@ def _configuration(scenario: Any, params: Mapping[str, Any]) -> dict[str, Any]:
     fault_table = {k: (list(v) if isinstance(v, tuple) else v)
                    for k, v in dataclasses.asdict(faults).items() if v is not None}
     return {"entry": "with_faults", "controller": entry.name,
-            "config": entry.resolved_config(scenario, inner_overrides),
+            "config": entry.resolved_config(_faulted(scenario, faults), inner_overrides),
             "faults": fault_table}
 
 
