@@ -104,7 +104,7 @@ def report_rows(db):
 def test_the_shipped_suite():
     suite = load_suite("faults-3d")
     spec = suite.spec
-    assert suite.planned_runs() == 36 * 11
+    assert suite.planned_runs() == 300 * 11  # 300 pairs per fault level
     labels = [c.display for c in spec.controllers]
     assert labels[0] == "fault-free" and len(set(labels)) == 11
     assert all(c.entry == FAULTS_ENTRY for c in spec.controllers)
@@ -115,8 +115,20 @@ def test_the_shipped_suite():
     assert faults["noise_std"] == ["0.5", "2.0"] and faults["dropout"] == ["0.3", "0.5"]
     assert faults["false_rate"] == ["0.01"] and faults["drift"] == ["0.001", "0.01"]
     assert faults["dead_beams"] == ["[0]", "[1]", "[2]"]
-    # the worlds are the first ones of forest-3d-beams: same generator blocks
+    # the worlds are forest-3d-beams' generator blocks, extended to 150 worlds each
     beams = load_suite("forest-3d-beams").spec
     for a, b in zip(spec.scenarios, beams.scenarios, strict=True):
         assert (a.generator, a.seed, a.params) == (b.generator, b.seed, b.params)
-        assert a.count <= b.count
+        assert a.count == 150
+
+
+def test_the_shipped_2d_suite_pairs_the_clutter_worlds_with_each_fault():
+    suite = load_suite("faults-2d")
+    spec = suite.spec
+    assert suite.planned_runs() == 200 * 8
+    labels = [c.display for c in spec.controllers]
+    assert labels[0] == "fault-free" and len(set(labels)) == 8
+    assert not any("dead_beams" in c.params for c in spec.controllers)
+    clutter = load_suite("clutter-2d").spec
+    for a, b in zip(spec.scenarios, clutter.scenarios, strict=True):
+        assert (a.generator, a.seed, a.count) == (b.generator, b.seed, b.count)
