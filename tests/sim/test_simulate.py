@@ -131,8 +131,12 @@ def test_confirmation_filter_rides_out_false_echoes(name):
 
     base = load_scenario(name)
     noisy = base.model_copy(update={"sensor": base.sensor.model_copy(update={"false_rate": 0.01})})
-    raw = apfnav.simulate(noisy, "potential", 1, record_hits=False)
+    raw = apfnav.simulate(noisy, "potential", 1, overrides={"confirm_hits": 1},
+                          record_hits=False)
+    designed = apfnav.simulate(noisy, "potential", 1, record_hits=False)
     filtered = apfnav.simulate(noisy, "potential", 1, overrides={"confirm_hits": 3},
                                record_hits=False)
     assert not raw.metrics["success"]  # every phantom point is stored and pushes
+    # the design reads the sensor's false-echo rate and confirms (confirm_hits = 2)
+    assert designed.metrics["success"] and not designed.metrics["collided"]
     assert filtered.metrics["success"] and not filtered.metrics["collided"]
