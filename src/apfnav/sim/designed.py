@@ -15,14 +15,17 @@ from typing import Any
 
 from apfnav.control.design import Design, design
 from apfnav.control.profiles import SensorProfile
-from apfnav.errors import ApfnavError, ConfigError
+from apfnav.errors import ConfigError
 
-__all__ = ["design_warnings", "scenario_design", "scenario_profiles"]
+__all__ = ["design_warnings", "scenario_design", "scenario_profiles", "setup_key"]
 
 _CACHE: dict[tuple[str, str, int], Design] = {}
 
 
-def _key(scenario: Any) -> tuple[str, str, int]:
+def setup_key(scenario: Any) -> tuple[str, str, int]:
+    """A key equal for scenarios with the same vehicle and sensor tables and dimension:
+    one design fits them all."""
+
     def dump(spec: Any) -> str:
         fn = getattr(spec, "model_dump_json", None)
         return fn() if callable(fn) else repr(spec)
@@ -39,21 +42,10 @@ def scenario_profiles(scenario: Any) -> tuple[Any, Any]:
     Raises:
         ConfigError: the vehicle's trials cannot be flown or fitted.
     """
-    from apfnav.sim.build import make_vehicle
-    from apfnav.sim.identify import identify, sensor_profile
+    from apfnav.sim.identify import scenario_vehicle_profile, sensor_profile
     from apfnav.sim.sensor_build import make_sensor
 
-    still = scenario
-    vehicle_spec = scenario.vehicle
-    if getattr(vehicle_spec, "current", None) is not None:
-        still = scenario.model_copy(
-            update={"vehicle": vehicle_spec.model_copy(update={"current": None})})
-    try:
-        profile, _ = identify(make_vehicle(still))
-    except (ApfnavError, ValueError, FloatingPointError) as exc:
-        raise ConfigError(f"vehicle: the design needs the vehicle's manoeuvring trials, which "
-                          f"failed: {exc}; give the [controller] parameters yourself, or "
-                          "preset = \"paper\"") from None
+    profile = scenario_vehicle_profile(scenario)
     sensor = sensor_profile(make_sensor(scenario))
     dead = set(getattr(scenario.sensor, "dead_beams", ()) or ())
     if dead and sensor.kind == "beams":  # design for the beams that work
@@ -69,7 +61,7 @@ def scenario_profiles(scenario: Any) -> tuple[Any, Any]:
 def scenario_design(scenario: Any) -> Design:
     """The :class:`~apfnav.control.design.Design` for ``scenario``'s vehicle and sensor
     (cached; see the module docstring)."""
-    key = _key(scenario)
+    key = setup_key(scenario)
     found = _CACHE.get(key)
     if found is None:
         found = design(*scenario_profiles(scenario))
@@ -85,7 +77,7 @@ def design_warnings(scenarios: Iterable[Any]) -> list[tuple[str, str]]:
     warning too (the runs that need it will fail with the same message)."""
     firsts: dict[tuple[str, str, int], list[Any]] = {}
     for sc in scenarios:
-        firsts.setdefault(_key(sc), []).append(sc)
+        firsts.setdefault(setup_key(sc), []).append(sc)
     out: list[tuple[str, str]] = []
     for same in firsts.values():
         where = same[0].name + (f" (and {len(same) - 1} more with its vehicle and sensor)"

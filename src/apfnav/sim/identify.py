@@ -114,6 +114,7 @@ __all__ = [
     "identify_log",
     "make_preset",
     "read_log",
+    "scenario_vehicle_profile",
     "sensor_profile",
     "vehicle_facts",
     "write_log",
@@ -1203,29 +1204,49 @@ def identify_log(path_or_table: Any, *, hull_radius: float,
 
 
 
-_AVOIDANCE: dict[tuple[str, int], float | None] = {}
-"""Avoidance distance per (vehicle table, dimension): :func:`avoidance_distance`'s cache."""
+_STILL: dict[tuple[str, int], VehicleProfile | str] = {}
+"""Profile per (vehicle table, dimension), or the trials' error text:
+:func:`scenario_vehicle_profile`'s cache."""
+
+
+def scenario_vehicle_profile(scenario: Any) -> VehicleProfile:
+    """The profile of ``scenario``'s vehicle: :func:`identify` on a fresh model of its
+    ``[vehicle]`` in still water (a current is a fact of the world), cached per vehicle
+    table and dimension, so the design and the collision metrics identify a vehicle once
+    per process.
+
+    Raises:
+        ConfigError: the trials cannot be flown or fitted (the message says why).
+    """
+    vehicle = scenario.vehicle
+    dump = getattr(vehicle, "model_dump_json", None)
+    key = (dump() if callable(dump) else repr(vehicle), int(scenario.dimension))
+    if key not in _STILL:
+        still = scenario
+        if getattr(vehicle, "current", None) is not None:
+            still = scenario.model_copy(
+                update={"vehicle": vehicle.model_copy(update={"current": None})})
+        try:
+            _STILL[key] = identify(make_vehicle(still))[0]
+        except (ApfnavError, ValueError, FloatingPointError) as exc:
+            _STILL[key] = str(exc)
+    found = _STILL[key]
+    if isinstance(found, str):
+        raise ConfigError(f"vehicle: its manoeuvring trials failed ({found}); the design "
+                          "needs them: give the [controller] parameters yourself, or "
+                          "preset = \"paper\"")
+    return found
 
 
 def avoidance_distance(scenario: Any) -> float | None:
     """The avoidance distance of ``scenario``'s vehicle, m
     (:attr:`apfnav.control.feasibility.Feasibility.avoidance_distance`, which depends on
-    the vehicle alone): its profile identified by :func:`identify` on a fresh model of the
-    scenario's ``[vehicle]`` in still water (a current is a fact of the world), cached per
-    vehicle table; None when the trials cannot be flown or fitted."""
-    vehicle = scenario.vehicle
-    dump = getattr(vehicle, "model_dump_json", None)
-    key = (dump() if callable(dump) else repr(vehicle), int(scenario.dimension))
-    if key not in _AVOIDANCE:
-        try:
-            still = scenario
-            if getattr(vehicle, "current", None) is not None:  # a current is the world's
-                still = scenario.model_copy(
-                    update={"vehicle": vehicle.model_copy(update={"current": None})})
-            profile, _ = identify(make_vehicle(still))
-            sensor = (SensorProfile(range=1.0, kind="omni") if key[1] == 2
-                      else SensorProfile.paper_beams(30.0))
-            _AVOIDANCE[key] = feasibility(profile, sensor).avoidance_distance
-        except (ApfnavError, ValueError, FloatingPointError):
-            _AVOIDANCE[key] = None
-    return _AVOIDANCE[key]
+    the vehicle alone) from :func:`scenario_vehicle_profile`; None when the trials cannot
+    be flown or fitted."""
+    try:
+        profile = scenario_vehicle_profile(scenario)
+    except ConfigError:
+        return None
+    sensor = (SensorProfile(range=1.0, kind="omni") if int(scenario.dimension) == 2
+              else SensorProfile.paper_beams(30.0))
+    return feasibility(profile, sensor).avoidance_distance

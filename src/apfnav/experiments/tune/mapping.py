@@ -20,58 +20,25 @@ own ``[controller]`` table says.
 
 from __future__ import annotations
 
-import dataclasses
-import json
 from collections.abc import Mapping
 from typing import Any
 
 from apfnav.control.config import merge_tables
 from apfnav.control.design import FREE_CONSTANTS, design
 from apfnav.experiments.tune.space import Space
+from apfnav.sim.designed import scenario_design, setup_key
 
 __all__ = ["base_overrides", "paper_overrides", "profiles", "relevant_constants",
-           "trial_overrides"]
+           "setup_key", "trial_overrides"]
 
 CONTROLLER = "potential"
 """The controller tuned (the paper's logic, :class:`~apfnav.AvoidanceController`)."""
 
-_PROFILES: dict[str, tuple[Any, Any]] = {}
-
-
-def _setup_key(scenario: Any) -> str:
-    def dump(spec: Any) -> str:
-        fn = getattr(spec, "model_dump_json", None)
-        return fn() if callable(fn) else repr(spec)
-
-    return json.dumps([dump(scenario.vehicle), dump(scenario.sensor), int(scenario.dimension)])
-
-
 def profiles(scenario: Any) -> tuple[Any, Any]:
-    """``(VehicleProfile, SensorProfile)`` of the scenario's vehicle (identified in the
-    simulator, :func:`apfnav.sim.identify.identify`) and sensor; cached per (vehicle
-    table, sensor table, dimension), so a suite with one vehicle identifies it once."""
-    key = _setup_key(scenario)
-    if key not in _PROFILES:
-        try:  # the simulator's own (cached) identification, when it has one
-            from apfnav.sim.designed import scenario_profiles
-        except ImportError:
-            scenario_profiles = None
-        if scenario_profiles is not None:
-            _PROFILES[key] = tuple(scenario_profiles(scenario))  # type: ignore[assignment]
-        else:
-            from apfnav.sim.build import make_vehicle
-            from apfnav.sim.identify import identify, sensor_profile
-            from apfnav.sim.simulate import make_sensor
-
-            profile, _ = identify(make_vehicle(scenario))
-            _PROFILES[key] = (profile, sensor_profile(make_sensor(scenario)))
-    return _PROFILES[key]
-
-
-def setup_key(scenario: Any) -> str:
-    """A key equal for scenarios with the same vehicle, sensor and dimension (one
-    ``[controller]`` table fits them all)."""
-    return _setup_key(scenario)
+    """``(VehicleProfile, SensorProfile)`` the scenario's default is designed for
+    (:func:`apfnav.sim.designed.scenario_design`, cached per vehicle and sensor)."""
+    found = scenario_design(scenario)
+    return found.vehicle, found.sensor
 
 
 def base_overrides(suite: Any) -> dict[str, Any]:
@@ -104,15 +71,11 @@ def trial_overrides(scenario: Any, values: Mapping[str, Any], space: Space,
 
 
 def paper_overrides(scenario: Any) -> dict[str, Any]:
-    """Overrides that give the paper's literal logic on ``scenario``: every
-    ControllerConfig field at preset ``paper`` (the defaults) but the vehicle's and
-    sensor's facts (:func:`apfnav.sim.build.vehicle_hints`)."""
-    from apfnav.control.presets import preset_config
-    from apfnav.sim.build import make_vehicle, vehicle_hints
-
-    hints = vehicle_hints(scenario, make_vehicle(scenario))
-    config = preset_config("paper", **hints)
-    return {f.name: getattr(config, f.name) for f in dataclasses.fields(config) if f.init}
+    """Overrides that give the paper's literal logic on ``scenario`` whatever its own
+    ``[controller]`` table says: the ``paper`` preset as the base (the ControllerConfig
+    defaults with the vehicle's and sensor's facts, :func:`apfnav.sim.controllers.
+    base_table`)."""
+    return {"preset": "paper"}
 
 
 def relevant_constants(scenarios: list[Any], factor: float = 1.3) -> list[str]:
