@@ -644,6 +644,9 @@ def test_defaults():
     assert (front.azimuth_deg, front.elevation_deg) == (0.0, 0.0)
     assert left.azimuth_deg == -right.azimuth_deg > 0
     assert left.elevation_deg == right.elevation_deg < 0
+    # one definition of the paper's three beams: the simulator's and the design's
+    from apfnav.control.profiles import PAPER_BEAMS_DEG
+    assert tuple((b.azimuth_deg, b.elevation_deg) for b in DEFAULT_BEAMS) == PAPER_BEAMS_DEG
     assert scenario.controller_rate == 10.0
     assert scenario.sensor.fov_deg == 270.0
     assert scenario.description == ""

@@ -398,11 +398,13 @@ class BeamSpec(_Model):
         return math.radians(self.cone_width_deg)
 
 
-#: The paper's three beams: to the front, and to the left and right obliquely downward.
+#: The paper's three beams: to the front, and to the left and right obliquely downward
+#: (30 deg either side, 30 deg down: the built-in 3D scenarios', ``apfnav.sim.sensors.PAPER_BEAMS``
+#: and ``apfnav.control.profiles.PAPER_BEAMS_DEG``).
 DEFAULT_BEAMS: tuple[BeamSpec, ...] = (
     BeamSpec(azimuth_deg=0.0, elevation_deg=0.0),
-    BeamSpec(azimuth_deg=45.0, elevation_deg=-30.0),
-    BeamSpec(azimuth_deg=-45.0, elevation_deg=-30.0),
+    BeamSpec(azimuth_deg=30.0, elevation_deg=-30.0),
+    BeamSpec(azimuth_deg=-30.0, elevation_deg=-30.0),
 )
 
 
