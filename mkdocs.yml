@@ -27,6 +27,7 @@ nav:
       - Numerics: numerics.md
       - Reliability: reliability.md
       - Performance: performance.md
+      - The compiled engine: engine.md
       - Vehicle models: vehicles.md
   - Simulation and experiments:
       - Scenario file format: scenario-format.md

@@ -1,7 +1,13 @@
 """Median latency of AvoidanceController.step() for several memory sizes, 2D and 3D.
 
-Run: python benchmarks/bench_controller.py [--repeat N]
-Target: <= 30 us per step at 64 stored points on a 2-core machine.
+Run: python benchmarks/bench_controller.py [--repeat N] [--targets]
+Targets (issue 14): ``step()`` at 100 stored points at most 10 us with the compiled kernels;
+``apfnav.control.field.gradient`` at 10 points at most 4 us. The first table printed
+(``--targets``: only it) measures them, as the minimum over several repeats of the mean of
+a block of calls (the machine is shared and noisy: compare rows of one run only): 2D, the
+``steady`` regime below, N = 10, 100 and 1000 stored points, numpy and compiled; ``staged``
+is the compiled step without the one-call tracking kernel (``apfnav.control.jit.track_kernel``),
+stage by stage as before it, for comparison.
 The memory is pre-filled to the size asked (capacity = size); each step brings 3
 detections (the paper's three beams). The vehicle is held still; in the first two regimes
 the deadlock detector runs every step but its thresholds are out of reach
@@ -79,10 +85,92 @@ def bench(dim: int, size: int, repeat: int, cls=AvoidanceController,
     return statistics.median(samples) / 1e3, tracking / repeat
 
 
+def _steady(dim: int, size: int, steps: int) -> tuple[AvoidanceController, np.ndarray]:
+    """A controller holding ``size`` stored points and ``steps`` batches of 3 detections
+    that re-observe them (the ``steady`` regime)."""
+    rng = np.random.default_rng(0)
+    cfg = ControllerConfig(sensor_range=30.0, capacity=size, merge_distance=0.5,
+                           deadlock_window=1e8, alternation_steps=0)
+    goal = np.zeros(dim)
+    goal[0] = 1000.0
+    ctrl = AvoidanceController(cfg, goal)
+    fill = rng.uniform([5] + [-20] * (dim - 1), [40] + [20] * (dim - 1), (size * 3, dim))
+    ctrl.step(np.zeros(dim), fill, 0.0)
+    assert len(ctrl.memory) == size, len(ctrl.memory)
+    stored = np.array(ctrl.memory.points)
+    pick = rng.integers(0, size, (steps, 3))
+    return ctrl, stored[pick] + rng.normal(0, 0.05, (steps, 3, dim))
+
+
+def step_min_us(dim: int, size: int, block: int = 200, repeats: int = 15,
+                staged: bool = False) -> float:
+    """Minimum over ``repeats`` of the mean time of ``block`` steady steps, us.
+    ``staged``: without the one-call tracking step (the compiled kernels stage by stage,
+    as before it: the reference for its gain)."""
+    ctrl, batches = _steady(dim, size, block * (repeats + 1))
+    if staged:
+        ctrl._fast = None
+    x = np.zeros(dim)
+    k = 0
+    best = float("inf")
+    for r in range(repeats + 1):
+        t0 = time.perf_counter_ns()
+        for _ in range(block):
+            k += 1
+            ctrl.step(x, batches[k - 1], 0.1 * k)
+        dt = (time.perf_counter_ns() - t0) / block / 1e3
+        if r:  # the first block warms up
+            best = min(best, dt)
+    assert len(ctrl.memory) == size and ctrl.mode == "track"
+    return best
+
+
+def gradient_min_us(size: int, dim: int = 2, block: int = 2000, repeats: int = 15) -> float:
+    """Minimum over ``repeats`` of the mean time of ``block`` calls of
+    ``field.gradient`` on float64 arrays (``size`` obstacles, one weight each), us."""
+    from apfnav.control.field import gradient
+
+    rng = np.random.default_rng(1)
+    x, dest = rng.normal(size=dim), rng.normal(size=dim) * 50.0
+    obs, w = rng.normal(size=(size, dim)) * 5.0, rng.uniform(0.5, 2.0, size)
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter_ns()
+        for _ in range(block):
+            gradient(x, obs, dest, w, 1.0)
+        best = min(best, (time.perf_counter_ns() - t0) / block / 1e3)
+    return best
+
+
+def targets_table() -> None:
+    """The issue-14 targets next to the measured numbers (one run, side by side)."""
+    jit.set_enabled(None)
+    backends = ["numpy", "jit"] if jit.enabled() else ["numpy"]
+    print(f"{'what':<28} {'backend':<7} {'N':>5} {'min us':>8} {'target us':>10}")
+    for backend in backends + (["staged"] if "jit" in backends else []):
+        jit.set_enabled(backend != "numpy")
+        for size in (10, 100, 1000):
+            us = step_min_us(2, size, staged=backend == "staged")
+            target = "10" if (backend == "jit" and size == 100) else "-"
+            print(f"{'step() 2D steady':<28} {backend:<7} {size:>5} {us:>8.1f} {target:>10}")
+    for backend in backends:
+        jit.set_enabled(backend == "jit")
+        for size in (10, 100):
+            us = gradient_min_us(size)
+            target = "4" if size == 10 and backend == "jit" else "-"
+            print(f"{'field.gradient 2D':<28} {backend:<7} {size:>5} {us:>8.2f} {target:>10}")
+    jit.set_enabled(None)
+    print()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3000)
+    ap.add_argument("--targets", action="store_true", help="only the targets table")
     args = ap.parse_args()
+    targets_table()
+    if args.targets:
+        return
     jit.set_enabled(None)  # as the environment says (APFNAV_JIT, numba installed)
     backends = ["numpy", "jit"] if jit.enabled() else ["numpy"]
     print(f"{'controller':<20} {'backend':<7} {'regime':<7} {'dim':>3} {'memory':>6} "

@@ -3,6 +3,8 @@
 Run: python benchmarks/bench_sim.py [--scenario vertical-3d] [--repeat 3]
 Target: a 3D AUV run at least 200x faster than real time on one core.
 Each run records the full trajectory (every dynamics step) but not the detection points.
+The backend (compiled kernels or numpy, ``APFNAV_JIT=0``) is printed; for both side by
+side see ``benchmarks/bench_engine.py``.
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     names = args.scenario or ["vertical-3d", "horizontal-3d", "deadlock-2d"]
+    from apfnav.control import jit
+
+    print(f"backend: {'numba (compiled kernels)' if jit.enabled() else 'numpy'}")
     print(f"{'scenario':<15} {'controller':<11} {'outcome':<9} {'sim s':>7} "
           f"{'wall s (median)':>16} {'x real time':>12}")
     for name in names:

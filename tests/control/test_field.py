@@ -129,3 +129,68 @@ def test_hot_path_repulsion_of_mirror_pairs_is_exactly_symmetric():
     off = np.array([[5.0, 1.3], [5.0, -1.3], [7.0, 0.7], [7.0, -0.7]])
     push = repulsion(off, np.linalg.norm(off, axis=1), np.array([1.0, 1.0, 2.0, 2.0]), 0.01)
     assert push[1] == 0.0
+
+
+def _gradient_cases():
+    rng = np.random.default_rng(21)
+    for dim in (2, 3):
+        for m in (1, 2, 3, 6, 11, 64, 301):
+            x = rng.normal(size=dim)
+            obs = rng.normal(size=(m, dim)) * 10.0 ** rng.uniform(-3, 2)
+            obs[0] = x  # exactly on a coordinate
+            if m > 2:
+                obs[1] = x + 1e-5  # inside the softening radius
+            dest = rng.normal(size=dim) * 40.0
+            w = rng.uniform(0.1, 3.0, m)
+            yield x, obs, dest, w
+            yield x, obs, dest, 0.8
+            yield x, obs, x.copy(), w  # on the destination
+            bad = obs.copy()
+            bad[-1, 0] = np.inf if m % 2 else np.nan
+            yield x, bad, dest, w
+
+
+def test_one_point_gradient_gives_the_numpy_bits():
+    # with the kernels on, one float64 point is one compiled call; every other input takes
+    # the numpy code: the same bits either way
+    from apfnav.control import field, jit
+
+    pytest.importorskip("numba")
+    jit.set_enabled(True)
+    try:
+        n = 0
+        for x, obs, dest, w in _gradient_cases():
+            ref = field._gradient_numpy(x, obs, dest, w, 1.7, DEFAULT_MIN_DISTANCE)
+            np.testing.assert_array_equal(gradient(x, obs, dest, w, 1.7), ref)
+            ro = obs.copy()
+            ro.flags.writeable = False  # a read-only view (memory.points): numpy's code
+            np.testing.assert_array_equal(gradient(x, ro, dest, w, 1.7), ref)
+            n += 1
+        assert field._fast_state.get("kernel")  # the compiled kernel took part
+        assert n > 50
+    finally:
+        jit.set_enabled(None)
+
+
+def test_one_point_gradient_errors_are_the_numpy_ones():
+    from apfnav.control import jit
+
+    pytest.importorskip("numba")
+    calls = [
+        ((np.zeros(3), np.zeros((2, 2)), np.ones(3), 1.0, 1.0), {}),
+        ((np.zeros(3), np.zeros((2, 3)), np.ones(2), 1.0, 1.0), {}),
+        ((np.zeros(3), np.zeros((2, 3)), np.ones(3), np.ones(3), 1.0), {}),
+        ((np.zeros(2), np.zeros((2, 2)), np.ones(2), 1.0, 1.0), {"min_distance": 0.0}),
+        ((np.zeros(2), np.zeros((2, 2)), np.ones(2), 1.0, 1.0), {"min_distance": -1.0}),
+    ]
+    for args, kwargs in calls:
+        messages = []
+        for on in (False, True):
+            jit.set_enabled(on)
+            try:
+                with pytest.raises(InputError) as err:
+                    gradient(*args, **kwargs)
+            finally:
+                jit.set_enabled(None)
+            messages.append(str(err.value))
+        assert messages[0] == messages[1]

@@ -23,6 +23,14 @@ One step, stage by stage (each stage is a module; ``docs/architecture.md`` has t
    (:mod:`apfnav.control.descent`);
 5. watch for a deadlock and escape, Figure 3 (:mod:`apfnav.control.escape`);
 6. the speed (:mod:`apfnav.control.speed`, off by default).
+
+With the compiled kernels (:mod:`apfnav.control.jit`) and the paper's logic (the gradient
+descent, inverse law, no speed control), a step runs stages 1-4 as one compiled call
+(:func:`apfnav.control.jit.track_kernel`), in track mode and in an escape: the inputs are
+validated once, nothing is allocated but the returned direction, and the constants the
+kernel needs are prepared when the controller is constructed. The deadlock monitor (its
+path length is ``math.dist``'s), an escape's start and its vector stay in Python. The
+results are those of the stage-by-stage code bit for bit.
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from apfnav.control import jit
 from apfnav.control.base import Command, ControllerBase
 from apfnav.control.config import ControllerConfig, ResolvedConfig
 from apfnav.control.descent.base import Descent, StepGeometry
@@ -39,10 +48,10 @@ from apfnav.control.descent.reachable import Reachable
 from apfnav.control.escape import Escape
 from apfnav.control.field import attraction
 from apfnav.control.freeway import blocking_offsets
-from apfnav.control.inputs import as_detections, as_time, as_vector
-from apfnav.control.memory import ObstacleMemory
+from apfnav.control.inputs import as_detections, as_detections_raw, as_time, as_vector
+from apfnav.control.memory import MAX_MERGE_COUNT, ObstacleMemory
 from apfnav.control.motion import body_axis, heading_reference
-from apfnav.control.obstacles import make_obstacles
+from apfnav.control.obstacles import CompiledObstacles, ObstacleTerms, make_obstacles
 from apfnav.control.plain import PlainPotential
 from apfnav.control.speed import SpeedControl
 from apfnav.control.weights import WeightKernel, destination_weight
@@ -96,7 +105,48 @@ class AvoidanceController(ControllerBase):
             self.dimension, p.speed_clearance, p.slow_clearance,
             p.body_radius + p.speed_margin, p.body_radius, p.min_speed,
         ) if p.speed_clearance > 0.0 else None
+        self._fast = self._fast_parts()
         self.reset()
+
+    def _fast_parts(self) -> tuple | None:
+        """What the one-call step needs (:func:`apfnav.control.jit.track_kernel`),
+        prepared once: ``(memory, obstacles, descent, kernel, params, out, head, vectors,
+        flags, work)``; None when it does not apply (numpy code, or a configuration the kernel
+        does not cover: another descent, speed control, the numpy obstacle stage)."""
+        p, memory, D = self._p, self.memory, self.dimension
+        if not (isinstance(self.obstacles, CompiledObstacles) and type(self.descent) is Gradient
+                and self.speed_control is None and memory.uses_jit):
+            return None
+        fused = jit.dot_mode()
+        if fused is None:  # numpy's dot rounds in a way the kernel does not reproduce
+            return None
+        consts = dict(zip(jit.FIELD_PARAMS, self.obstacles.params.tolist(), strict=True))
+        consts.update(
+            merge2=memory.merge_distance**2, max_count=float(MAX_MERGE_COUNT),
+            merge_distance=memory.merge_distance, by_goal=float(memory.relevance == "goal"),
+            w_d=p.w_d, near_goal_distance=p.near_goal_distance,
+            adapt=float(p.adapt_goal_weight), w_d_fixed=p.w_d * p.sensor_range**2,
+            min_distance=p.min_distance, braking_factor=p.braking_factor,
+            dot_fma=float(fused), escape_goal_factor=p.escape_goal_factor)
+        params = np.array([consts[name] for name in jit.TRACK_PARAMS], dtype=np.float64)
+        out = np.zeros(len(jit.TRACK_OUT) + 7 * D)
+        h = len(jit.TRACK_OUT)
+        vectors = tuple(out[h + i * D: h + (i + 1) * D] for i in range(6))
+        flags = np.zeros(memory.capacity + 64, dtype=np.bool_)
+        work = np.zeros((flags.shape[0], D))
+        return (memory, self.obstacles, self.descent, jit.track_kernel(), params, out,
+                out[:3], vectors, flags, work)
+
+    def __getstate__(self) -> dict:
+        """Pickled (or deep-copied) without the one-call step's buffers (views of one array
+        and a compiled dispatcher): they are prepared again when unpickled."""
+        state = self.__dict__.copy()
+        state["_fast"] = self._fast is not None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._fast = self._fast_parts() if state["_fast"] else None
 
     @property
     def mode(self) -> str:
@@ -127,6 +177,10 @@ class AvoidanceController(ControllerBase):
         p, memory, escape, descent = self._p, self.memory, self.escape, self.descent
         x = as_vector(position, "position", self.dimension)
         t = self._t = as_time(t, self._t)
+        fast = self._fast
+        if (fast is not None and memory is fast[0] and self.obstacles is fast[1]
+                and descent is fast[2]):
+            return self._track_step(fast, x, t, detections, state)
         detections = as_detections(detections, self.dimension)
         rel_d, r_d, g = self._goal_geometry(x)
         escaping = escape.active
@@ -164,6 +218,58 @@ class AvoidanceController(ControllerBase):
             speed = self.speed_control(s.solid, d, body_axis(state, heading))
         w_used = w_d * p.escape_goal_factor if escape.active and not escaping else w_d
         return Command(d, escape.mode, float(w_used), len(memory), escape.count, speed)
+
+    def _track_step(self, fast: tuple, x: np.ndarray, t: float, detections: ArrayLike | None,
+                    state: object | None) -> Command:
+        """:meth:`step` with one compiled call (:func:`apfnav.control.jit.track_kernel`)
+        for stages 1-4 (the gradient descent: its hooks return their input); the same
+        results as the stage-by-stage code. ``x`` and ``t`` are validated; the deadlock
+        monitor, an escape's start and (in an escape) its vector run here."""
+        memory, _, _, kernel, params, out, head, vectors, flags, work = fast
+        D = self.dimension
+        det = as_detections_raw(detections, D)
+        if det.shape[0] > flags.shape[0]:  # scratch for this many detections
+            flags = np.zeros(det.shape[0] + memory.capacity, dtype=np.bool_)
+            work = np.zeros((flags.shape[0], D))
+            self._fast = fast = fast[:8] + (flags, work)
+        vel = getattr(state, "velocity", None)
+        has_vel = vel is not None and vel.shape == x.shape
+        if has_vel:
+            if not (type(vel) is np.ndarray and vel.dtype == np.float64
+                    and vel.flags.c_contiguous and vel.flags.writeable):
+                vel = np.array(vel, dtype=np.float64)
+        else:
+            vel = x
+        last = self._last
+        escape = self.escape
+        escaping = escape.active
+        d = np.empty(D)
+        n = kernel(memory.record_matrix, len(memory), det, t, x, self.destination,
+                   self._axis if last is None else last, last is not None, vel, has_vel,
+                   escaping, params, out, flags, work, d)
+        memory._n = n  # the kernel merged, inserted and forgot in its record matrix
+        r_d, w_d, goalward = head.tolist()
+        p = self._p
+        if escaping:  # Figure 3's vector from the lowered field (escape.Escape.vector)
+            g, attract, v = vectors[1].copy(), vectors[4], vectors[5]
+            d = self._last = self._finish(escape.vector(v, x, t, attract), g)
+            return Command(d, escape.mode, w_d, len(memory), escape.count, 1.0)
+        if escape.watch(t, x, r_d, goalward) and self._anything_confirmed(n):
+            # a deadlock: Figure 3's escape starts (the stage-by-stage code from here)
+            _, g, heading, push, attract, _ = (a.copy() for a in vectors)
+            obs = ObstacleTerms(push, n)
+            s = StepGeometry(x, g, r_d, w_d, heading, state, last, obs)
+            descent = self.descent
+            v = descent.escaping(escape.start(x, t, push, g, attract, memory), s)
+            d = self._last = descent.refine(self._finish(v, g), s, not escape.active,
+                                            len(memory))
+        else:
+            if r_d > p.escape_distance:
+                escape.decay(x)
+            self._last = d
+        if escape.active:
+            w_d *= p.escape_goal_factor
+        return Command(d, escape.mode, w_d, len(memory), escape.count, 1.0)
 
     def _last_or(self, fallback: np.ndarray) -> np.ndarray:
         return self._last if self._last is not None else fallback

@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from apfnav.control import jit
 from apfnav.errors import InputError
 
 __all__ = ["DEFAULT_MIN_DISTANCE", "potential", "gradient", "direction", "attraction",
@@ -129,7 +130,88 @@ def gradient(
     """Analytic gradient grad P of eq. 3 (the bracket of eq. 4), shape of ``x``, 1/m^2.
 
     Same arguments as :func:`potential`. The moving direction is ``-gradient``.
+
+    One point ``x`` (D,) with C-contiguous, writable float64 arrays (``w_o`` such an array
+    or a float, ``w_d`` and ``min_distance`` floats) is one compiled call when the kernels
+    of :mod:`apfnav.control.jit` are on and give numpy's bits on this machine (checked once,
+    at the first call); the result is the same either way, and so are the errors.
     """
+    if (type(x) is np.ndarray and type(obstacles) is np.ndarray
+            and type(destination) is np.ndarray and type(w_d) is float
+            and type(min_distance) is float and min_distance > 0.0
+            and x.flags.num & obstacles.flags.num & destination.flags.num & _BEHAVED == _BEHAVED
+            and x.dtype is _F8 and obstacles.dtype is _F8 and destination.dtype is _F8
+            and x.ndim == 1 and obstacles.ndim == 2 and destination.ndim == 1
+            and jit.enabled()):
+        kernel = _fast_state.get("kernel")
+        if kernel is None:
+            kernel = _compiled_gradient()
+        if type(w_o) is np.ndarray:
+            ok = (w_o.dtype is _F8 and w_o.ndim == 1
+                  and w_o.flags.num & _BEHAVED == _BEHAVED)
+            w, w_all = (w_o if ok else None), 0.0
+        elif type(w_o) is float:
+            w, w_all = _NO_WEIGHTS, w_o
+        else:
+            w = None
+        if kernel and w is not None:  # the kernel's one type: float64, C order, writable
+            out = np.empty(x.shape[0])
+            try:  # (the dispatcher compiles nothing: another type would be a TypeError)
+                done = kernel(x, obstacles, destination, w, w is _NO_WEIGHTS, w_all, w_d,
+                              min_distance, out)
+            except TypeError:
+                done = False
+            if done:
+                return out
+    return _gradient_numpy(x, obstacles, destination, w_o, w_d, min_distance)
+
+
+_fast_state: dict[str, object] = {}
+_NO_WEIGHTS = np.zeros(1)  # the weights argument when one float weighs every obstacle
+_F8 = np.dtype(np.float64)
+_BEHAVED = 0x0001 | 0x0100 | 0x0400  # numpy's C_CONTIGUOUS | ALIGNED | WRITEABLE flag bits
+
+
+def _compiled_gradient():
+    """The compiled gradient kernel (:func:`apfnav.control.jit.gradient_kernel`) when the
+    kernels are on and it reproduces :func:`_gradient_numpy` bit for bit here (checked at
+    the first call on a fixed set of inputs: numpy's ``einsum`` sums in an order of its
+    own), False when it does not, None when the kernels are off."""
+    if not jit.enabled():
+        return None
+    kernel = _fast_state.get("kernel")
+    if kernel is None:
+        kernel = jit.gradient_kernel()
+        rng = np.random.default_rng(7)
+        for dim in (2, 3):
+            for m in (1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 33, 100, 257):
+                x = rng.normal(size=dim)
+                obs = rng.normal(size=(m, dim)) * 10.0 ** rng.uniform(-4, 2)
+                obs[0] = x + 1e-4  # inside the softening radius
+                dest = rng.normal(size=dim) * 30.0
+                w = rng.uniform(0.1, 3.0, m)
+                for w_o in (w, 0.7):
+                    ref = _gradient_numpy(x, obs, dest, w_o, 1.3, 1e-3)
+                    got = np.empty(dim)
+                    scalar = not isinstance(w_o, np.ndarray)
+                    done = kernel(x, obs, dest, _NO_WEIGHTS if scalar else w_o, scalar,
+                                  w_o if scalar else 0.0, 1.3, 1e-3, got)
+                    if not (done and np.array_equal(got, ref)):
+                        kernel = False
+                        break
+                if kernel is False:
+                    break
+            if kernel is False:
+                break
+        if kernel is not False:
+            kernel.disable_compile()  # its one signature; other types go to numpy
+        _fast_state["kernel"] = kernel
+    return kernel
+
+
+def _gradient_numpy(x: ArrayLike, obstacles: ArrayLike, destination: ArrayLike,
+                    w_o: ArrayLike, w_d: float, min_distance: float) -> np.ndarray:
+    """:func:`gradient` on numpy arrays (the reference, every input)."""
     x, obs, dest, w, w_d = _prepare(x, obstacles, destination, w_o, w_d, min_distance)
     rel_o = x[..., None, :] - obs  # (..., M, D)
     r_o = np.sqrt(np.einsum("...i,...i->...", rel_o, rel_o))

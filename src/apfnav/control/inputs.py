@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike
 
 from apfnav.errors import InputError
 
-__all__ = ["as_vector", "as_time", "as_detections"]
+__all__ = ["as_vector", "as_time", "as_detections", "as_detections_raw"]
 
 
 def as_vector(value: ArrayLike, name: str, dimension: int | None) -> np.ndarray:
@@ -35,7 +35,7 @@ def as_time(t: object, last: float | None) -> float:
     if isinstance(t, bool) or not isinstance(t, int | float | np.integer | np.floating):
         raise InputError(f"t: expected a time in seconds (a number), got {t!r}")
     t = float(t)
-    if not np.isfinite(t):
+    if not math.isfinite(t):
         raise InputError(f"t: expected a finite time in seconds, got {t!r}")
     if last is not None and t < last:
         raise InputError(f"t: expected a time >= the previous step's {last!r} s (call reset() "
@@ -56,3 +56,19 @@ def as_detections(value: ArrayLike | None, dimension: int) -> np.ndarray:
     if math.isfinite(np.add.reduce(d, axis=None)):  # one reduction; NaN/inf make it so
         return d
     return d[np.isfinite(d).all(axis=1)]
+
+
+def as_detections_raw(value: ArrayLike | None, dimension: int) -> np.ndarray:
+    """``value`` as an (N, dimension) C-contiguous, writable float64 array with the checks
+    of :func:`as_detections` but its rows with NaN or inf kept (the compiled tracking step,
+    :func:`apfnav.control.jit.track_kernel`, drops them itself)."""
+    if value is None:
+        return np.empty((0, dimension))
+    d = np.asarray(value, dtype=float)
+    if d.size == 0:
+        return np.empty((0, dimension))
+    if d.ndim != 2 or d.shape[1] != dimension:
+        raise InputError(f"detections: expected shape (N, {dimension}), got {d.shape}")
+    if not (d.flags.c_contiguous and d.flags.writeable):
+        d = np.array(d, dtype=np.float64, order="C")
+    return d

@@ -15,7 +15,19 @@ installed, four loops replace them:
   :func:`apfnav.control.field.repulsion`, in one loop;
 - :func:`closest_approach`: the reachable descent's distances from the samples of its
   predicted paths to the stored coordinates (:func:`apfnav.control.descent.reachable.path_costs`),
-  reduced as they are formed instead of held as a (paths x samples x coordinates) array.
+  reduced as they are formed instead of held as a (paths x samples x coordinates) array;
+- :func:`track_kernel`: a whole step of the paper's controller (gradient descent, the
+  compiled obstacle pass, no speed control; in track mode or in an escape, whose vector
+  is then formed in Python): goal geometry, heading reference, merge,
+  thinning and insertion (the capacity rule included), forget-weigh-push, the braking
+  turn, the destination weight and pull, the field, its goal-ward component and its
+  direction, in one call (one numba dispatch, about 1 us, instead of two or three plus
+  about 15 small numpy calls); it calls the kernels above and gives the stage-by-stage
+  compiled step's results bit for bit. Its dot products of 2- and 3-vectors round as
+  ``numpy.dot`` does here (:func:`dot_mode`, probed once; when numpy's rounding is of
+  neither known kind the controller keeps the stage-by-stage step);
+- :func:`gradient_kernel`: :func:`apfnav.control.field.gradient` at one point, in the
+  summation order of numpy's ``einsum`` (checked against it once, at the first call).
 
 They compute the same formulas in the same order as the numpy code; results agree with
 it to rounding (the numpy code's BLAS products may round differently in the last bit), so
@@ -30,8 +42,10 @@ The kernels are used when numba imports and the environment variable ``APFNAV_JI
 constructed afterwards: each fixes its choice when constructed). They are compiled by the
 first controller or memory constructed in a process that uses them (about 3-4 s the first
 time, about 0.5 s once numba has cached them on disk; :func:`warm_up` does it explicitly),
-for the float64 arrays the controller passes, so no control step pays for it. numba is
-never imported otherwise.
+for the float64 arrays the controller passes, so no control step pays for it (the
+controller converts its inputs to the one compiled signature of :func:`track_kernel`).
+:func:`apfnav.control.field.gradient` imports numba (and compiles or loads its kernel) at
+its first one-point call when the kernels are enabled. numba is never imported otherwise.
 """
 
 from __future__ import annotations
@@ -45,11 +59,23 @@ from typing import Any
 import numpy as np
 
 __all__ = ["enabled", "set_enabled", "warm_up", "merge", "insert_full", "field_pass",
-           "closest_approach", "FIELD_PARAMS"]
+           "closest_approach", "track_kernel", "dot_mode", "FIELD_PARAMS", "TRACK_PARAMS",
+           "TRACK_OUT"]
 
 FIELD_PARAMS = ("r2_min", "prio_slope", "prio_offset", "reach_slope", "path_scale",
                 "approach_distance", "approach_gain", "approach_cap", "forget2", "confirm")
 """Order of the entries of :func:`field_pass`'s ``params`` array."""
+
+TRACK_PARAMS = FIELD_PARAMS + ("merge2", "max_count", "merge_distance", "by_goal", "w_d",
+                               "near_goal_distance", "adapt", "w_d_fixed", "min_distance",
+                               "braking_factor", "dot_fma", "escape_goal_factor")
+"""Order of the entries of :func:`track_kernel`'s ``params`` array (:data:`FIELD_PARAMS`
+first)."""
+
+TRACK_OUT = ("r_d", "w_d", "goalward", "count")
+"""The scalars at the head of :func:`track_kernel`'s ``out`` array; then, D entries each,
+the offset to the destination, the goal direction, the heading reference, the push, the
+attraction, the field ``v`` and a scratch vector."""
 
 _state: dict[str, Any] = {}
 
@@ -89,17 +115,56 @@ def set_enabled(on: bool | None) -> None:
     _state["on"] = bool(on)
 
 
-def _compiled() -> tuple[Any, Any, Any, Any]:
-    """The compiled (merge, field_pass, insert_full, closest_approach), compiled once per
-    process."""
+def _compiled() -> tuple[Any, Any, Any, Any, Any]:
+    """The compiled (merge, field_pass, insert_full, closest_approach, track), compiled once
+    per process."""
     if "kernels" not in _state:
         from numba import njit
 
         _register_fma()
-        _state["kernels"] = tuple(
+        kernels = tuple(
             njit(cache=True, nogil=True)(f)
-            for f in (_merge_py, _field_pass_py, _insert_full_py, _closest_approach_py))
+            for f in (_merge_py, _field_pass_py, _insert_full_py, _closest_approach_py,
+                      _dot_py))
+        # the track kernel calls the others: they are resolved as globals when it compiles
+        g = globals()
+        g["_merge_k"], g["_field_pass_k"], g["_insert_full_k"], _, g["_dot_k"] = kernels
+        _state["kernels"] = kernels[:4] + tuple(
+            njit(cache=True, nogil=True)(f) for f in (_track_py, _gradient_py))
     return _state["kernels"]
+
+
+def gradient_kernel() -> Any:
+    """The compiled :func:`_gradient_py` (:func:`apfnav.control.field.gradient` for one
+    point on float64 arrays), compiled at its first call; None when the kernels are off."""
+    return _compiled()[5] if enabled() else None
+
+
+def dot_mode() -> bool | None:
+    """How ``numpy.dot`` of two float64 2- and 3-vectors rounds here: True when it is a
+    chain of fused multiply-adds in coordinate order (OpenBLAS's x86-64 kernels), False
+    when each product and sum is rounded (a plain loop), None when it is neither (the
+    controller then does not use :func:`track_kernel`). Probed once per process on fixed
+    vectors where the two differ."""
+    if "dot" not in _state:
+        rng = np.random.default_rng(20260)
+        fused = plain = True
+        for dim in (2, 3):
+            for _ in range(64):
+                a, b = rng.normal(size=dim) * 7.0, rng.normal(size=dim) * 7.0
+                ref = float(np.dot(a, b))
+                fused &= ref == _dot_chain(a.tolist(), b.tolist(), True)
+                plain &= ref == _dot_chain(a.tolist(), b.tolist(), False)
+        _state["dot"] = True if fused and not plain else False if plain and not fused else None
+    return _state["dot"]
+
+
+def _dot_chain(a: list[float], b: list[float], fused: bool) -> float:
+    """``sum a_i b_i`` from 0.0 in coordinate order, fused or rounded (plain Python)."""
+    s = 0.0
+    for ai, bi in zip(a, b, strict=True):
+        s = _fma(ai, bi, s) if fused else s + ai * bi
+    return s
 
 
 def _fma(a: float, b: float, c: float) -> float:
@@ -149,8 +214,23 @@ def warm_up() -> bool:
             insert_full(rec.copy(), 1, rec[:1].copy(), np.zeros(dim), dest, True)
         closest_approach(np.ones((2, dim)), 1, np.ones((dim, 2)), np.ones(2), np.ones(2),
                          1.0, np.empty((2, 2)), np.empty((2, 1), dtype=np.bool_))
+        # the controller's types: a read-only destination, writable everything else
+        params = np.ones(len(TRACK_PARAMS))
+        rec[:, dim + 2] = 1.0
+        track_kernel()(rec.copy(), 1, np.ones((1, dim)), 0.0, np.zeros(dim), fixed, np.ones(dim),
+                       True, np.ones(dim), True, False, params, np.empty(len(TRACK_OUT) + 7 * dim),
+                       np.zeros(4, dtype=np.bool_), np.empty((4, dim)), np.empty(dim))
     _state["warm"] = True
     return True
+
+
+def track_kernel() -> Any:
+    """The compiled :func:`_track_py`: one step of the paper's controller (merge,
+    insert, forget, weigh, push, braking, destination weight and pull, the field, its
+    goal-ward component and its direction) in one call; see
+    :meth:`apfnav.AvoidanceController.step`. The dispatcher itself, to be called directly
+    (one numba dispatch per step)."""
+    return _compiled()[4]
 
 
 def merge(rec: np.ndarray, n: int, det: np.ndarray, merge2: float, t: float,
@@ -385,3 +465,260 @@ def _closest_approach_py(flat, samples, points_t, p2, r2, contact2, closest2,
                 near += v < contact2
                 n_nan += v != v
             hit[k, s] = n_nan == 0 and near > 0  # the row's minimum (NaN if any) < contact2
+
+
+def _dot_py(a, b, fused):  # pragma: no cover - compiled
+    """``numpy.dot`` of two float64 vectors as :func:`dot_mode` found it rounds."""
+    s = 0.0
+    for i in range(a.shape[0]):
+        s = _fma(a[i], b[i], s) if fused else s + a[i] * b[i]
+    return s
+
+
+def _track_py(rec, n, det, t, x, dest, last, has_last, vel, has_vel, escaping, prm, out,
+              flags, work, d_out):  # pragma: no cover - compiled
+    """One step of :class:`~apfnav.AvoidanceController` on the record matrix of its memory
+    (``step`` with the gradient descent, the compiled obstacle pass and no speed control, up
+    to the deadlock monitor), the same formulas in the same order.
+
+    Args:
+        rec, n: as in :func:`merge` (``n`` may be 0).
+        det: (k, D) detections (rows with NaN or inf are dropped here), m.
+        t: time, s.
+        x: (D,) vehicle position; dest: (D,) destination, m.
+        last: (D,) the last command (used when ``has_last``).
+        vel: (D,) the vehicle's velocity, m/s (used when ``has_vel``).
+        escaping: in Figure 3's escape: "ahead" is the goal direction, pinned coordinates
+            are kept, no braking turn, the destination weight lowered; ``goalward`` and
+            ``d_out`` are then not the step's (the escape's vector is formed after).
+        prm: (len(TRACK_PARAMS),) constants in :data:`TRACK_PARAMS` order.
+        out: (4 + 7 D,) output, :data:`TRACK_OUT` then the vectors (and D of scratch).
+        flags: (>= max(capacity, k),) bool scratch.
+        work: (>= k, D) scratch for the detections kept (nothing is allocated unless the
+            memory is full and detections are to be inserted).
+        d_out: (D,) output: the commanded unit direction.
+
+    Returns:
+        The number of stored coordinates after the step.
+    """
+    D = x.shape[0]
+    fused = prm[20] > 0.5
+    rel = out[4:4 + D]
+    g = out[4 + D:4 + 2 * D]
+    h = out[4 + 2 * D:4 + 3 * D]
+    push = out[4 + 3 * D:4 + 4 * D]
+    attract = out[4 + 4 * D:4 + 5 * D]
+    v = out[4 + 5 * D:4 + 6 * D]
+    # the goal geometry (ControllerBase._goal_geometry)
+    for i in range(D):
+        rel[i] = dest[i] - x[i]
+    r = np.sqrt(_dot_k(rel, rel, fused))
+    if r > 1e-12:
+        inv = 1.0 / r
+        for i in range(D):
+            g[i] = rel[i] * inv
+    else:
+        for i in range(D):
+            g[i] = last[i] if has_last else (1.0 if i == 0 else 0.0)
+    # the heading reference (motion.heading_reference with the last command or g)
+    moving = False
+    if has_vel and not escaping:
+        nv = np.sqrt(_dot_k(vel, vel, fused))
+        if nv > 1e-6 and np.isfinite(nv):
+            for i in range(D):
+                h[i] = vel[i] / nv
+            moving = True
+    if escaping:
+        for i in range(D):
+            h[i] = g[i]
+    elif not moving:
+        for i in range(D):
+            h[i] = last[i] if has_last else g[i]
+    # 1. the stored coordinate list (ObstacleMemory.add)
+    k = det.shape[0]
+    finite = 0
+    for a in range(k):
+        ok = True
+        for i in range(D):
+            if not np.isfinite(det[a, i]):
+                ok = False
+        finite += ok
+    if finite < k:  # a sensor's no-returns: dropped
+        keep = work[:finite]
+        j = 0
+        for a in range(k):
+            ok = True
+            for i in range(D):
+                if not np.isfinite(det[a, i]):
+                    ok = False
+            if ok:
+                keep[j] = det[a]
+                j += 1
+        det = keep
+        k = finite
+    if k and n:
+        merged = flags[:k]
+        hits = _merge_k(rec, n, det, prm[10], t, prm[11], merged)
+        if hits == k:
+            k = 0
+        elif hits:
+            rest = work[:k - hits]  # (in place when det is work already: j <= a)
+            j = 0
+            for a in range(k):
+                if not merged[a]:
+                    rest[j] = det[a]
+                    j += 1
+            det = rest
+            k = k - hits
+    if k:
+        md = prm[12]
+        use = flags[:k]  # thin to one per merge cube (the first in input order wins)
+        m = k
+        for a in range(k):
+            use[a] = True
+            if k > 1:
+                for b in range(a):
+                    if use[b]:
+                        same = True
+                        for i in range(D):
+                            if np.floor(det[a, i] / md) != np.floor(det[b, i] / md):
+                                same = False
+                                break
+                        if same:
+                            use[a] = False
+                            m -= 1
+                            break
+        cap = rec.shape[0]
+        if n + m > cap:
+            new = np.empty((m, D + 5))
+            j = 0
+            for a in range(k):
+                if use[a]:
+                    for i in range(D):
+                        new[j, i] = det[a, i]
+                    new[j, D], new[j, D + 1], new[j, D + 2] = 1.0, t, 0.0
+                    new[j, D + 3], new[j, D + 4] = 1.0, 0.0
+                    j += 1
+            n = _insert_full_k(rec, n, new, x, dest, prm[13] > 0.5)
+        else:
+            for a in range(k):
+                if use[a]:
+                    for i in range(D):
+                        rec[n, i] = det[a, i]
+                    rec[n, D], rec[n, D + 1], rec[n, D + 2] = 1.0, t, 0.0
+                    rec[n, D + 3], rec[n, D + 4] = 1.0, 0.0
+                    n += 1
+    # 2. forget, weigh and push (obstacles.CompiledObstacles.update)
+    for i in range(D):
+        push[i] = 0.0
+    if n:
+        drop = flags[:n]
+        if _field_pass_k(rec, n, x, g, h, prm[:10], escaping, r > 1e-12, push, drop):
+            j = 0
+            for a in range(n):
+                if not drop[a]:
+                    if j != a:
+                        rec[j] = rec[a]
+                    j += 1
+            n = j
+        if n == 0:
+            for i in range(D):
+                push[i] = 0.0
+    bf = prm[19]
+    if n and bf < 1.0 and not escaping:  # obstacles.steer_instead_of_braking
+        brake = _dot_k(push, h, fused)
+        if brake < 0.0:
+            moved = (1.0 - bf) * brake
+            side = out[4 + 6 * D:4 + 7 * D]
+            for i in range(D):
+                side[i] = push[i] - brake * h[i]
+            ns = np.sqrt(_dot_k(side, side, fused))
+            if ns > 1e-9 * -brake:
+                for i in range(D):
+                    side[i] = side[i] / ns
+            elif D == 2:  # deadlock.perpendicular_basis(h)[0], left of the heading
+                side[0] = -h[1]
+                side[1] = h[0]
+            else:  # np.cross((0, 0, 1), h), normalised, else +y
+                side[0] = 0.0 * h[2] - 1.0 * h[1]
+                side[1] = 1.0 * h[0] - 0.0 * h[2]
+                side[2] = 0.0 * h[1] - 0.0 * h[0]
+                nl = np.sqrt(_dot_k(side, side, fused))
+                if nl > 1e-9:
+                    for i in range(D):
+                        side[i] = side[i] / nl
+                else:
+                    side[0], side[1], side[2] = 0.0, 1.0, 0.0
+            for i in range(D):
+                push[i] = push[i] - moved * h[i] - moved * side[i]
+    # 3. the destination weight (weights.destination_weight) and pull (field.attraction)
+    if prm[16] > 0.5:
+        rr = r if r > prm[15] else prm[15]
+        w_d = prm[14] * rr * rr
+    else:
+        w_d = prm[17]
+    if escaping:
+        w_d *= prm[21]
+    rc = prm[18] if prm[18] > r else r
+    c = w_d / (rc * rc * rc)
+    for i in range(D):
+        attract[i] = c * rel[i]
+        v[i] = attract[i] + push[i]
+    # 4. the gradient descent: the field as it is; its goal-ward part and its direction
+    out[0], out[1], out[2], out[3] = r, w_d, _dot_k(v, g, fused), n
+    nn = np.sqrt(_dot_k(v, v, fused))
+    if nn > 1e-12 and np.isfinite(nn):
+        inv = 1.0 / nn
+        for i in range(D):
+            d_out[i] = v[i] * inv
+    else:
+        for i in range(D):
+            d_out[i] = last[i] if has_last else g[i]
+    return n
+
+
+def _gradient_py(x, obs, dest, w, scalar_w, w_all, w_d, r_min,
+                 out):  # pragma: no cover - compiled
+    """``field.gradient`` at one point ``x`` (D,) = 2 or 3, ``obs`` (M, D), M >= 1,
+    ``dest`` (D,), weights ``w`` (M,) (or ``w_all`` for all when ``scalar_w``), into
+    ``out`` (D,); in the order of numpy's ``einsum`` loops (a squared norm sums coordinates
+    0 and 2 first in 3D; the weighted sum over the obstacles runs in their order). Returns
+    False, ``out`` untouched, for shapes it does not cover."""
+    D = x.shape[0]
+    M = obs.shape[0]
+    if (D != 2 and D != 3) or M == 0 or obs.shape[1] != D or dest.shape[0] != D or (
+            out.shape[0] != D or (not scalar_w and w.shape[0] != M)):
+        return False
+    rel = np.empty(D)
+    for d in range(D):
+        out[d] = 0.0
+    for m in range(M):
+        for d in range(D):
+            rel[d] = x[d] - obs[m, d]
+        if D == 3:
+            s = (rel[0] * rel[0] + rel[2] * rel[2]) + rel[1] * rel[1]
+        else:
+            s = rel[0] * rel[0] + rel[1] * rel[1]
+        r = np.sqrt(s)
+        rc = r if (r > r_min or r != r) else r_min  # np.maximum: NaN propagates
+        c = (w_all if scalar_w else w[m]) * (1.0 / (rc * rc * rc))
+        for d in range(D):
+            out[d] += c * rel[d]
+    for d in range(D):
+        rel[d] = x[d] - dest[d]
+        out[d] = -out[d]
+    if D == 3:
+        s = (rel[0] * rel[0] + rel[2] * rel[2]) + rel[1] * rel[1]
+    else:
+        s = rel[0] * rel[0] + rel[1] * rel[1]
+    r = np.sqrt(s)
+    rc = r if (r > r_min or r != r) else r_min
+    c = w_d * (1.0 / (rc * rc * rc))
+    for d in range(D):
+        out[d] = out[d] + c * rel[d]
+    return True
+
+
+# uncompiled, the track kernel calls the plain-Python kernels (_compiled() rebinds these)
+_merge_k, _field_pass_k, _insert_full_k = _merge_py, _field_pass_py, _insert_full_py
+_dot_k = _dot_py

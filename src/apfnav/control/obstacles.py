@@ -125,6 +125,12 @@ class CompiledObstacles:
         self._params = np.array([consts[name] for name in jit.FIELD_PARAMS])
         self._drop = np.zeros(p.capacity, dtype=np.bool_)
 
+    @property
+    def params(self) -> np.ndarray:
+        """The (len(FIELD_PARAMS),) constants of :func:`apfnav.control.jit.field_pass`, in
+        :data:`apfnav.control.jit.FIELD_PARAMS` order (a copy)."""
+        return self._params.copy()
+
     def update(self, memory: ObstacleMemory, x: np.ndarray, destination: np.ndarray,
                g: np.ndarray, heading: np.ndarray, r_d: float, escaping: bool,
                motion: np.ndarray | None) -> ObstacleTerms:

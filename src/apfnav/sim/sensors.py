@@ -39,6 +39,7 @@ import numpy as np
 
 from apfnav.control.limits import MAX_LENGTH, MAX_SENSOR_RANGE, MIN_LENGTH
 from apfnav.errors import ConfigError, InputError
+from apfnav.sim import jit_raycast
 from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
 from apfnav.sim.world import Circle, Point, World
@@ -118,6 +119,17 @@ class Detections:
         for name, arr in (("points", pts), ("beams", beams), ("ranges", ranges)):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+
+    @classmethod
+    def _owned(cls, points: np.ndarray, beams: np.ndarray, ranges: np.ndarray) -> Detections:
+        """Detections of fresh arrays the caller gives away (float (N, D), int64 (N,),
+        float (N,)): made read-only in place, not copied or checked again (a sensor's
+        scan, the hot path)."""
+        out = object.__new__(cls)
+        for name, arr in (("points", points), ("beams", beams), ("ranges", ranges)):
+            arr.setflags(write=False)
+            object.__setattr__(out, name, arr)
+        return out
 
     @classmethod
     def empty(cls, dimension: int) -> Detections:
@@ -254,6 +266,7 @@ class _Sensor:
         }
         for key, value in checked.items():
             object.__setattr__(self, key, value)
+        jit_raycast.warm_up()  # compile the ray casts now, not inside the first scan
 
     def __setattr__(self, key: str, value: Any) -> None:
         raise AttributeError(f"{type(self).__name__} is immutable")
@@ -373,8 +386,17 @@ class _Sensor:
         if self.dead_beams:  # after every draw: the other rays' randomness is unchanged
             hit &= ~np.isin(beams, self.dead_beams)
         keep = np.flatnonzero(hit)
-        r = measured[keep]
-        return Detections(pos + r[:, None] * dirs[keep], beams[keep], r)
+        if keep.shape[0] == 0:  # open water: the (immutable) empty scan
+            empty = _EMPTY.get(D)
+            if empty is None:
+                empty = _EMPTY[D] = Detections.empty(D)
+            return empty
+        r = measured[keep]  # fancy indexing: fresh arrays, owned by the Detections
+        return Detections._owned(pos + r[:, None] * dirs[keep],
+                                 np.asarray(beams[keep], dtype=np.int64), r)
+
+
+_EMPTY: dict[int, Detections] = {}
 
 
 def _count(owner: str, name: str, value: Any) -> int:
@@ -500,7 +522,8 @@ class LidarSensor(_Sensor):
     :meth:`World.raycast <apfnav.sim.world.World.raycast>`. A cluttered world of a few
     hundred cylinders then costs a few thousand ray-disc tests per scan instead of
     ``rays x discs``. Other obstacles, and a sensor inside a disc, use
-    :meth:`World.raycast`.
+    :meth:`World.raycast`. With the compiled ray casts (:mod:`apfnav.sim.jit_raycast`)
+    the disc path is one compiled loop giving the same ranges.
     """
 
     dimension = 2
@@ -516,6 +539,7 @@ class LidarSensor(_Sensor):
         dead_beams: Any = (),
     ):
         super().__init__(range, noise_std, dropout, false_rate)
+        jit_raycast.warm_up(lidar=True)
         fov = finite_number(fov, "fov", owner="LidarSensor", low=0.0, high=2.0 * math.pi,
                             open_low=True)
         n = _count("LidarSensor", "rays", rays)
@@ -552,6 +576,8 @@ class LidarSensor(_Sensor):
             return world.raycast(pos, dirs, self.max_range)[0]
         C, r, rest = _disc_table(world)
         R = self.max_range
+        if jit_raycast.enabled():
+            return self._raycast_jit(world, pos, dirs, state, C, r, rest)
         T = np.full(n, np.inf)
         if C.shape[0]:
             rel = C - pos
@@ -605,13 +631,37 @@ class LidarSensor(_Sensor):
             T = np.minimum(T, rest.raycast(pos, dirs, R)[0])
         return T
 
+    def _raycast_jit(self, world: World, pos: np.ndarray, dirs: np.ndarray,
+                     state: VehicleState, C: np.ndarray, r: np.ndarray,
+                     rest: World | None) -> np.ndarray:
+        """:meth:`_raycast` by the compiled kernels (the same ranges)."""
+        R = self.max_range
+        T = np.empty(self.rays)
+        if C.shape[0]:
+            p = np.array(pos, dtype=float)
+            d = dirs if dirs.flags.c_contiguous and dirs.flags.writeable else np.array(dirs)
+            full = self.fov >= 2.0 * math.pi - 1e-12
+            step = float(self.offsets[1] - self.offsets[0])
+            if not jit_raycast.cast_discs(p, float(state.yaw), float(self.offsets[0]), step,
+                                          self.rays, full, C, r, d, R, T):
+                return world.raycast(pos, dirs, R)[0]  # inside a disc
+        else:
+            T.fill(np.inf)
+        if rest is not None:
+            T = np.minimum(T, rest.raycast(pos, dirs, R)[0])
+        return T
+
 
 _DISC_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _disc_table(world: World) -> tuple[np.ndarray, np.ndarray, World | None]:
     """(centres (M, 2), radii (M,), the world of the other obstacles or None), cached
-    per world (worlds are immutable)."""
+    per world (worlds are immutable): on the world itself (hashing a world costs its
+    obstacles' bytes, about 0.5 ms for a few dozen), else in a weak dictionary."""
+    entry = getattr(world, "__dict__", {}).get("_disc_table")
+    if entry is not None:
+        return entry
     try:
         return _DISC_TABLES[world]
     except (KeyError, TypeError):
@@ -626,6 +676,9 @@ def _disc_table(world: World) -> tuple[np.ndarray, np.ndarray, World | None]:
                  dtype=float).reshape(-1, 2)
     r = np.array([ob.radius for ob in discs], dtype=float)
     entry = (C, r, World(tuple(others), world.dimension) if others else None)
+    if isinstance(world, World):
+        object.__setattr__(world, "_disc_table", entry)
+        return entry
     with contextlib.suppress(TypeError):  # an unhashable world: no cache
         _DISC_TABLES[world] = entry
     return entry

@@ -266,6 +266,12 @@ def simulate(
     has_obstacles = len(world) > 0
     log = _ControlRecorder(sensor, world, ctrl, dim) if record else None
 
+    # a vehicle with ``advance`` (the built-in ones) takes the dynamics steps between two
+    # control steps in one call (one compiled call when it has kernels); the states
+    # are the same as step by step, taken from ``ahead`` one per loop iteration
+    advance = getattr(vehicle, "advance", None) if every > 1 else None
+    ahead: list[Any] = []
+    record_row = rec.record
     state = vehicle.state
     cmd = None
     n_det = 0
@@ -281,7 +287,7 @@ def simulate(
                 rec.record_hits(det.points)
             if log is not None:
                 log.add(k, state, det, cmd)
-        rec.record(state, cmd.mode, cmd.w_d, cmd.memory_size, n_det, cmd.escapes)
+        record_row(state, cmd.mode, cmd.w_d, cmd.memory_size, n_det, cmd.escapes)
         rel = state.position - goal
         if float(rel @ rel) <= goal_r2:
             outcome = "arrived"
@@ -298,7 +304,14 @@ def simulate(
         if k == n_steps:
             break
         prev = state.position
-        state = vehicle.step(cmd.direction, dt, speed=cmd.speed * nominal)
+        if ahead:
+            state = ahead.pop()
+        elif advance is not None:  # until the next control step (or the last step)
+            ahead = advance(cmd.direction, dt, cmd.speed * nominal,
+                            min(every - k % every, n_steps - k))[::-1]
+            state = ahead.pop()
+        else:
+            state = vehicle.step(cmd.direction, dt, speed=cmd.speed * nominal)
         step = state.position - prev
         travelled += math.sqrt(float(step @ step))
 

@@ -18,6 +18,12 @@ stacked parameters of many obstacles at once, so :class:`World` evaluates each f
 in one pass (a few dozen numpy calls in total) instead of one pass per obstacle.
 Signed distances are exact for every primitive; :class:`Heightfield` uses a
 conservative (never too large) approximation, see its docstring.
+
+With numba installed (the ``fast`` extra) and ``APFNAV_JIT`` not ``0``, ``raycast`` of a
+world or an obstacle runs the compiled kernel of :mod:`apfnav.sim.jit_raycast` instead
+(all rays against all obstacles in one call, the world packed into flat arrays on its first
+cast); its ranges are these kernels' bit for bit, and the numpy kernels stay the
+reference and the fallback.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from apfnav.errors import ConfigError, InputError
+from apfnav.sim import jit_raycast
 from apfnav.sim.checks import finite_number
 
 __all__ = [
@@ -202,6 +209,55 @@ def _as_rays(origins: Any, directions: Any, max_range: Any, dim: int):
 
 
 # --------------------------------------------------------------------------- helpers
+
+
+def _rays_unchecked(origins: Any, directions: Any, max_range: Any, dim: int):
+    """(origins (R|1, dim), raw directions (R, dim), max_range) as C-contiguous writable
+    float64 arrays for the compiled cast (which normalises the directions), or None when
+    anything is off (then :func:`_as_rays` names the problem)."""
+    if type(max_range) is not float:
+        try:
+            max_range = float(max_range)
+        except (TypeError, ValueError):
+            return None
+    if not (max_range >= 0.0 and max_range < math.inf):
+        return None
+    try:
+        d = np.asarray(directions, dtype=float)
+        o = np.asarray(origins, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if d.ndim == 1:
+        d = d[None, :]
+    if o.ndim == 1:
+        o = o[None, :]
+    if d.ndim != 2 or d.shape[1] != dim or d.shape[0] == 0:
+        return None
+    if o.ndim != 2 or o.shape[1] != dim or o.shape[0] not in (1, d.shape[0]):
+        return None
+    return _c_writable(o), _c_writable(d), max_range
+
+
+def _jit_pack_or_false(obstacles: Sequence[Any], dim: int) -> tuple | bool:
+    """The compiled kernels' packed arrays of ``obstacles`` (compiling the kernels on the
+    first world), or False when one is of a kind they do not know."""
+    for ob in obstacles:
+        known = (ob._ray_kernel is _ConvexRayKernel and ob.__dict__.get("_piece_list")
+                 is not None) or (isinstance(ob, Heightfield)
+                                  and ob._ray_kernel is _HeightfieldKernel)
+        if not known:
+            return False
+    packed = jit_raycast.pack(obstacles, dim)
+    jit_raycast.warm_up()
+    return packed
+
+
+def _c_writable(a: np.ndarray) -> np.ndarray:
+    """``a`` itself if C-contiguous and writable, else a copy (the one array type the
+    compiled kernels are compiled for)."""
+    if a.flags.c_contiguous and a.flags.writeable:
+        return a
+    return np.array(a, order="C")
 
 
 def _finish(tnear: np.ndarray, tfar: np.ndarray, max_range: float) -> np.ndarray:
@@ -539,8 +595,35 @@ class Obstacle:
         ``origins`` (R, D), (1, D) or (D,); ``directions`` (R, D), normalised internally.
         An origin inside (or on) the solid gives 0.0.
         """
-        o, d, r = _as_rays(origins, directions, max_range, self.dimension)
+        packed = self._jit_packed() if jit_raycast.enabled() else None
+        if packed is not None:
+            rays = _rays_unchecked(origins, directions, max_range, self.dimension)
+            if rays is not None:
+                T = np.empty((rays[1].shape[0], 1))
+                if jit_raycast.cast_obstacles(packed, *rays, T, normalize=True):
+                    return T[:, 0]
+        o, d, r = _as_rays(origins, directions, max_range, self.dimension)  # or the error
+        if packed is not None:
+            return self._raycast_jit(o, d, r)
         return self._ray_kernel.raycast(self._ray_params, o, d, r)[:, 0]
+
+    def _jit_packed(self) -> tuple | None:
+        """:func:`apfnav.sim.jit_raycast.pack` of this obstacle, made on first use; None
+        for an obstacle the kernels do not know (a subclass with its own ray kernel)."""
+        packed = self.__dict__.get("_jit_pack")
+        if packed is None:
+            packed = _jit_pack_or_false([self], self.dimension)
+            object.__setattr__(self, "_jit_pack", packed)
+        return packed or None
+
+    def _raycast_jit(self, o: np.ndarray, d: np.ndarray, r: float) -> np.ndarray:
+        """:meth:`raycast` of validated rays by the compiled kernel (same ranges)."""
+        packed = self._jit_packed()
+        if packed is None:
+            return self._ray_kernel.raycast(self._ray_params, o, d, r)[:, 0]
+        T = np.empty((d.shape[0], 1))
+        jit_raycast.cast_obstacles(packed, _c_writable(o), _c_writable(d), r, T)
+        return T[:, 0]
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - abstract
         """Axis-aligned bounding box (lo (D,), hi (D,)), m."""
@@ -1088,7 +1171,46 @@ class World:
         Returns (distances (R,) m, inf where no hit in [0, max_range]; hit_index (R,)
         int64, the index of the obstacle hit, -1 where none). Ties go to the lower index.
         """
+        packed = self._jit_packed() if self.obstacles and jit_raycast.enabled() else None
+        if packed is not None:  # validated and normalised by the kernel, else _as_rays
+            rays = _rays_unchecked(origins, directions, max_range, self.dimension)
+            if rays is not None:
+                R = rays[1].shape[0]
+                dist = np.empty(R)
+                hit = np.empty(R, dtype=np.int64)
+                if jit_raycast.cast_world(packed, *rays, dist, hit, normalize=True):
+                    return dist, hit
         o, d, r = _as_rays(origins, directions, max_range, self.dimension)
+        if packed is not None:
+            return self._raycast_jit(o, d, r)
+        return self._raycast_numpy(o, d, r)
+
+    def _jit_packed(self) -> tuple | None:
+        """:func:`apfnav.sim.jit_raycast.pack` of the obstacles, made on first use; None
+        when an obstacle is of a kind the kernels do not know (the numpy path then)."""
+        packed = self.__dict__.get("_jit_pack")
+        if packed is None:
+            packed = _jit_pack_or_false(self.obstacles, self.dimension)
+            object.__setattr__(self, "_jit_pack", packed)
+        return packed or None
+
+    def _raycast_jit(self, o: np.ndarray, d: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`raycast` of validated rays (o (R|1, D), unit d (R, D), range r m) by
+        the compiled kernel of :mod:`apfnav.sim.jit_raycast`; the world is packed into its
+        flat arrays on the first call."""
+        packed = self._jit_packed()
+        if packed is None:
+            return self._raycast_numpy(o, d, r)
+        R = d.shape[0]
+        dist = np.empty(R)
+        hit = np.empty(R, dtype=np.int64)
+        jit_raycast.cast_world(packed, _c_writable(o), _c_writable(d), r, dist, hit)
+        return dist, hit
+
+    def _raycast_numpy(
+        self, o: np.ndarray, d: np.ndarray, r: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`raycast` of validated rays by the numpy kernels (the reference)."""
         R = d.shape[0]
         groups = self._ray_groups
         if not groups:
@@ -1118,3 +1240,6 @@ class World:
             lo = np.minimum(lo, a)
             hi = np.maximum(hi, b)
         return lo, hi
+
+
+jit_raycast.register_world_types(Box=Box, Circle=Circle, Heightfield=Heightfield, Sphere=Sphere)

@@ -72,9 +72,9 @@ def _fields(err: SuiteError) -> list[str]:
 def test_shipped_suites_exist_and_validate():
     names = builtin_suites()
     assert {"paper", "forest-3d", "forest-3d-beams", "ridges-3d", "clutter-2d", "traps",
-            "faults-3d", "faults-2d", "transfer"} <= set(names)
-    # >= 50 worlds for each transfer variant; 300 pairs per fault level
-    large = {"transfer": 3000, "faults-3d": 3300, "faults-2d": 1600}
+            "faults-3d", "faults-2d", "transfer", "scale-3d"} <= set(names)
+    # >= 50 worlds for each transfer variant; 300 pairs per fault level; the large study
+    large = {"transfer": 3000, "faults-3d": 3300, "faults-2d": 1600, "scale-3d": 10002}
     for name, description in names.items():
         suite = load_suite(name)
         assert suite.name == name

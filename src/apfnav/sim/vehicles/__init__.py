@@ -10,7 +10,9 @@
 All share one contract (:class:`Vehicle`): ``reset(position, yaw, pitch)``,
 ``step(direction, dt, speed=None)``, ``state``, ``dimension``, ``radius``,
 ``actuator_names`` and ``energy_weights``; :func:`check_vehicle` verifies it.
-See ``docs/vehicles.md``.
+See ``docs/vehicles.md``. With numba (the ``fast`` extra) their steps run compiled
+(:mod:`apfnav.sim.jit_vehicle`, bit for bit the same states); :func:`warm_up` compiles
+them ahead of the first step.
 """
 
 from apfnav.sim.vehicles._check import check_vehicle
@@ -31,4 +33,18 @@ __all__ = [
     "Unicycle",
     "Vehicle",
     "check_vehicle",
+    "warm_up",
 ]
+
+
+def warm_up() -> bool:
+    """Compile (or load from numba's disk cache) the compiled steps of both REMUS 100
+    parameter sets, the unicycle and the point robot now, so no vehicle built later
+    pays for it; a no-op returning False without numba or with ``APFNAV_JIT=0``."""
+    from apfnav.sim import jit_vehicle
+    from apfnav.sim.vehicles.auv import rhs_source
+
+    if not jit_vehicle.enabled():
+        return False
+    return jit_vehicle.warm_up(tuple(rhs_source(P, current_args=True)
+                                     for P in (REMUS100_MSS, REMUS100)))

@@ -71,7 +71,8 @@ def check_vehicle(vehicle, *, dt: float = 0.05, steps: int = 40) -> None:
     finiteness, time), that returned arrays never alias each other or the vehicle, that
     the same commands give bit-identical states after a reset (determinism), that a
     non-unit direction is normalised, that bad directions raise :class:`InputError` and
-    leave the vehicle untouched, and that ``speed`` is accepted. The vehicle is left
+    leave the vehicle untouched, that ``speed`` is accepted, and, for a vehicle with the
+    optional ``advance``, that it gives the states of as many ``step`` calls. The vehicle is left
     reset at its start position.
     """
     D = vehicle.dimension
@@ -153,4 +154,17 @@ def check_vehicle(vehicle, *, dt: float = 0.05, steps: int = 40) -> None:
     # a commanded speed is accepted
     s = vehicle.step(cmds[1], dt, speed=0.5)
     _check_state(vehicle, s, "step(speed=0.5)")
+
+    # the optional advance(direction, dt, speed, steps): the states of ``steps`` steps
+    if callable(getattr(vehicle, "advance", None)):
+        vehicle.reset(start, yaw=0.3)
+        one = [vehicle.step(cmds[0], dt, speed=0.5) for _ in range(3)]
+        vehicle.reset(start, yaw=0.3)
+        block = vehicle.advance(cmds[0], dt, 0.5, 3)
+        if len(block) != 3 or not all(_same(a, b) for a, b in zip(one, block, strict=True)):
+            _fail("advance(d, dt, speed, 3) must give the states of three step() calls")
+        if vehicle.state is not block[-1]:
+            _fail("state property must return the last state advance() returned")
+        for i, s in enumerate(block):
+            _check_state(vehicle, s, f"advance #{i}")
     vehicle.reset(start)

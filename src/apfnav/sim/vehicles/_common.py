@@ -10,7 +10,7 @@ import numpy as np
 from apfnav.errors import InputError
 from apfnav.sim.state import VehicleState
 
-__all__ = ["Vehicle", "as_direction", "as_position", "as_speed", "wrap_angle"]
+__all__ = ["Vehicle", "as_direction", "as_position", "as_speed", "as_steps", "wrap_angle"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -30,6 +30,12 @@ class Vehicle(Protocol):
     def reset(self, position, yaw: float = 0.0, pitch: float = 0.0) -> VehicleState: ...
 
     def step(self, direction, dt: float, speed: float | None = None) -> VehicleState: ...
+
+
+# Optional: ``advance(direction, dt, speed, steps) -> list[VehicleState]``, ``steps``
+# consecutive ``step`` calls with the same arguments (the built-in vehicles take them in
+# one compiled call); :func:`apfnav.sim.simulate.simulate` uses it between control steps
+# when a vehicle has it.
 
 
 def wrap_angle(a: float) -> float:
@@ -107,6 +113,13 @@ def as_dt(dt) -> float:
     if not (h > 0.0 and math.isfinite(h)):
         raise InputError(f"dt must be a positive finite time step in s, got {dt!r}")
     return h
+
+
+def as_steps(steps) -> int:
+    """A step count >= 1 (``advance(steps=...)``) or InputError."""
+    if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
+        raise InputError(f"steps must be an integer >= 1, got {steps!r}")
+    return int(steps)
 
 
 def as_speed(speed, default: float, maximum: float) -> float:

@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from apfnav.control import jit as _cjit
 from apfnav.control.limits import MAX_SPEED, MAX_VEHICLE_RADIUS, MIN_LENGTH, MIN_SPEED
 from apfnav.errors import ConfigError, InputError
 from apfnav.sim.autopilot import (
@@ -50,13 +51,23 @@ from apfnav.sim.vehicles._common import (
     as_dt,
     as_position,
     as_speed,
+    as_steps,
     make_state,
     wrap_angle,
 )
 from apfnav.sim.vehicles.remus100 import AUVParams
 from apfnav.sim.vehicles.remus100_mss import REMUS100_MSS, FossenAUVParams, mss_model_parts
 
-__all__ = ["AUV", "AUVModelParams"]
+__all__ = ["AUV", "AUVModelParams", "AUTOPILOT_CONSTANTS"]
+
+AUTOPILOT_CONSTANTS = (
+    "kp_heading", "kd_heading", "ki_heading", "kp_pitch", "kd_pitch", "ki_pitch", "kp_path",
+    "ki_path", "max_pitch", "fin_max", "kp_speed", "ki_speed", "drag_coefficient",
+    "thrust_min", "thrust_max", "heading_rate_max", "path_rate_max", "setpoint_tau",
+    "_i_fin_max", "_i_path_max",
+)  # fmt: skip
+"""The :class:`HeadingDepthAutopilot` attributes the compiled step
+(:func:`apfnav.sim.jit_vehicle.auv_step`) reads, in its order."""
 
 _sin = math.sin
 _cos = math.cos
@@ -186,13 +197,17 @@ def _prestero_parts(P: AUVParams) -> tuple[np.ndarray, list[str], dict[str, str]
     return _mass_matrix(P), pre, forces
 
 
-def rhs_source(P: AUVModelParams, current_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> str:
+def rhs_source(P: AUVModelParams, current_ned: tuple[float, float, float] = (0.0, 0.0, 0.0),
+               current_args: bool = False) -> str:
     """Python source of the right-hand side, with the coefficients folded in as literals.
 
     Zero terms (e.g. every ``yg`` term of a symmetric vehicle, half of ``M^-1``) are
     dropped, which halves the cost of an evaluation; see :func:`make_rhs`. ``P`` is an
     :class:`AUVParams` (Prestero's equations) or a :class:`FossenAUVParams` (the MSS
-    model); the kinematics and the current are the same for both.
+    model); the kinematics and the current are the same for both. With ``current_args``
+    the NED current is not folded in but taken as three more arguments ``cn, ce, cd``
+    (m/s; the compiled step of :mod:`apfnav.sim.jit_vehicle`, one compilation for every
+    current; ``current_ned`` is then ignored).
     """
     if isinstance(P, FossenAUVParams):
         M, pre, forces = mss_model_parts(P)
@@ -200,7 +215,8 @@ def rhs_source(P: AUVModelParams, current_ned: tuple[float, float, float] = (0.0
         M, pre, forces = _prestero_parts(P)
     minv = np.linalg.inv(M).tolist()
     cn, ce, cd = (float(c) for c in current_ned)
-    lines = ["def rhs(u, v, w, p, q, r, phi, theta, psi, dr, ds, T):"]
+    extra = ", cn, ce, cd" if current_args else ""
+    lines = [f"def rhs(u, v, w, p, q, r, phi, theta, psi, dr, ds, T{extra}):"]
     lines += [
         "    sph = _sin(phi)",
         "    cph = _cos(phi)",
@@ -218,7 +234,8 @@ def rhs_source(P: AUVModelParams, current_ned: tuple[float, float, float] = (0.0
     acc = []
     for row in minv:
         acc.append(sum_source([(c, f) for c, f in zip(row, names, strict=True)]))
-    cur = [f" + {c!r}" if c != 0.0 else "" for c in (cn, ce, cd)]
+    cur = ([" + cn", " + ce", " + cd"] if current_args
+           else [f" + {c!r}" if c != 0.0 else "" for c in (cn, ce, cd)])
     lines += [
         "    qs_rc = q*sph + r*cph",
         "    return (",
@@ -407,6 +424,17 @@ class AUV:
         self.course_compensation = course_compensation
         self._crab = course_compensation and (cx != 0.0 or cy != 0.0)
         self._rhs = make_rhs(params, (cx, -cy, -cz))
+        # the compiled step (apfnav.sim.jit_vehicle) for the default autopilot's class,
+        # unless a subclass changes the dynamics or the state
+        self._jit = None
+        cls = type(self)
+        if (type(autopilot) is HeadingDepthAutopilot and _cjit.enabled()
+                and (cls._actuate, cls._integrate, cls._make_state)
+                == (AUV._actuate, AUV._integrate, AUV._make_state)):
+            from apfnav.sim.jit_vehicle import AUV_BUFFER, auv_kernel, load
+
+            self._jit = load(auv_kernel, rhs_source(params, current_args=True))
+            self._jbuf = np.zeros(AUV_BUFFER)
         self._state: VehicleState | None = None
         self.reset(np.zeros(3))
 
@@ -447,8 +475,74 @@ class AUV:
         self._ds = 0.0
         self._thrust = min(self.params.thrust_for_speed(self.speed), self.params.thrust_max)
         self.autopilot.reset()
+        self._jwhere = "python"
+        if self._jit is not None:
+            # constants read at every reset (the reference code reads them at every step)
+            ap = self.autopilot
+            self._japc = np.array([float(getattr(ap, k)) for k in AUTOPILOT_CONSTANTS])
+            P = self.params
+            self._jvc = np.array([self.fin_max, self.fin_rate, P.thrust_min, P.thrust_max,
+                                  self.thrust_tau, *self._cur_world, float(self._crab)],
+                                 dtype=float)
         self._state = self._make_state()
         return self._state
+
+    def _step_compiled(self, d: tuple[float, ...], u_cmd: float, h: float, n: int,
+                       h_total: float, steps: int) -> list[VehicleState]:
+        """``steps`` :meth:`step` calls in one call of the compiled kernel. The state
+        (with the actuators and the autopilot's references and integrators) then lives in
+        its buffer; the
+        Python attributes are loaded into it after a :meth:`reset` or a
+        :meth:`step_actuators` and written back (:meth:`_sync`) before one."""
+        b = self._jbuf
+        if self._jwhere == "python":  # reset() or step_actuators() since the last call
+            ap = self.autopilot
+            nan = math.nan
+            b[:] = (*self._s, self._dr, self._ds, self._thrust,
+                    nan if ap._psi_hold is None else ap._psi_hold,
+                    nan if ap._psi_ref is None else ap._psi_ref,
+                    nan if ap._gamma_ref is None else ap._gamma_ref,
+                    ap._i_psi, ap._i_path, ap._i_theta, ap._i_speed)
+        out = np.empty((steps, 13))
+        self._jit(b, self._japc, self._jvc, d[0], d[1], d[2], u_cmd, h, n, out)
+        self._jwhere = "buffer"
+        states = []
+        t = self._t
+        for o in out:
+            t = t + h_total
+            states.append(VehicleState(t, o[0:3], o[3:6], o[6:9], float(o[9]), o[10:13]))
+        self._t = t
+        self._state = states[-1]
+        return states
+
+    def advance(self, direction, dt: float, speed: float | None = None,
+                steps: int = 1) -> list[VehicleState]:
+        """``steps`` consecutive :meth:`step` calls with the same arguments (one call of
+        the compiled kernel when the vehicle has one; the same states either way).
+        Returns the state after each step; the last is :attr:`state`."""
+        steps = as_steps(steps)
+        if self._jit is None:
+            return [self.step(direction, dt, speed) for _ in range(steps)]
+        d = as_direction(direction, 3)
+        h_total = as_dt(dt)
+        u_cmd = as_speed(speed, self.speed, self._max_speed)
+        if u_cmd < self.min_speed:
+            u_cmd = self.min_speed
+        n = max(1, math.ceil(h_total / self.max_substep - 1e-9))
+        return self._step_compiled(d, u_cmd, h_total / n, n, h_total, steps)
+
+    def _sync(self) -> None:
+        """Write the compiled step's buffer back into the Python attributes (the state,
+        the actuators, the autopilot's references and integrators)."""
+        if self._jit is None or self._jwhere != "buffer":
+            return
+        vals = self._jbuf.tolist()
+        self._s = tuple(vals[:12])
+        self._dr, self._ds, self._thrust = vals[12], vals[13], vals[14]
+        ap = self.autopilot
+        (ap._psi_hold, ap._psi_ref, ap._gamma_ref, ap._i_psi, ap._i_path, ap._i_theta,
+         ap._i_speed) = (None if math.isnan(x) else x for x in vals[15:])
+        self._jwhere = "python"
 
     def step(self, direction, dt: float, speed: float | None = None) -> VehicleState:
         """Fly towards the world-frame ``direction`` for ``dt`` s at the commanded ``speed``
@@ -462,6 +556,8 @@ class AUV:
         n = max(1, math.ceil(h_total / self.max_substep - 1e-9))
         h = h_total / n
         t_end = self._t + h_total
+        if self._jit is not None:
+            return self._step_compiled(d, u_cmd, h, n, h_total, 1)[0]
         ap = self.autopilot.update
         cx, cy, cz = self._cur_world
         for _ in range(n):
@@ -507,6 +603,7 @@ class AUV:
         (turning circles, zig-zags) and system identification.
         """
         h_total = as_dt(dt)
+        self._sync()
         cmds = []
         for name, value in (("rudder", rudder), ("elevator", elevator), ("thrust", thrust)):
             x = as_angle(value, name)  # finite float check

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from apfnav.control import jit as _cjit
 from apfnav.control.limits import MAX_SPEED, MAX_VEHICLE_RADIUS, MIN_LENGTH, MIN_SPEED
 from apfnav.errors import ConfigError, InputError
 from apfnav.sim.checks import finite_number
@@ -16,6 +17,7 @@ from apfnav.sim.vehicles._common import (
     as_dt,
     as_position,
     as_speed,
+    as_steps,
     make_state,
     wrap_angle,
 )
@@ -53,6 +55,13 @@ class PointVehicle:
             self.actuator_names = ("heading", "elevation")
         self.energy_weights = np.ones(self.dimension - 1)
         self.energy_weights.setflags(write=False)
+        # the compiled step (apfnav.sim.jit_vehicle), unless a subclass changes the state
+        self._jit = None
+        if type(self)._make_state is PointVehicle._make_state and _cjit.enabled():
+            from apfnav.sim.jit_vehicle import load, point_kernel
+
+            self._jit = load(point_kernel)
+            self._jst = np.zeros(self.dimension + 2)
         self._state: VehicleState | None = None
         self.reset(np.zeros(self.dimension))
 
@@ -72,6 +81,7 @@ class PointVehicle:
             raise InputError(f"pitch must be within [-pi/2, pi/2] rad, got {pitch!r}")
         self._elev = pitch
         self._t = 0.0
+        self._jload = True
         self._speed = self.speed
         ce = math.cos(pitch)
         d = [ce * math.cos(self._heading), ce * math.sin(self._heading), math.sin(pitch)]
@@ -84,6 +94,8 @@ class PointVehicle:
         d = as_direction(direction, self.dimension)
         h = as_dt(dt)
         sp = as_speed(speed, self.speed, math.inf)
+        if self._jit is not None:  # the same arithmetic, compiled (bit for bit)
+            return self._step_compiled(d, sp, h, 1)[0]
         step = sp * h
         self._pos = [x + step * c for x, c in zip(self._pos, d, strict=True)]
         self._vel = [sp * c for c in d]
@@ -96,6 +108,40 @@ class PointVehicle:
         self._t += h
         self._state = self._make_state()
         return self._state
+
+    def advance(self, direction, dt: float, speed: float | None = None,
+                steps: int = 1) -> list[VehicleState]:
+        """``steps`` consecutive :meth:`step` calls with the same arguments (one call of
+        the compiled kernel when the vehicle has one; the same states either way).
+        Returns the state after each step; the last is :attr:`state`."""
+        steps = as_steps(steps)
+        if self._jit is None:
+            return [self.step(direction, dt, speed) for _ in range(steps)]
+        d = as_direction(direction, self.dimension)
+        h = as_dt(dt)
+        return self._step_compiled(d, as_speed(speed, self.speed, math.inf), h, steps)
+
+    def _step_compiled(self, d: tuple[float, ...], sp: float, h: float,
+                       steps: int) -> list[VehicleState]:
+        """``steps`` steps in one call of the compiled kernel (the state then lives in
+        its buffer; :meth:`reset` loads it)."""
+        D = self.dimension
+        st = self._jst
+        if self._jload:  # after a reset: the state into the kernel's buffer
+            st[:] = (*self._pos, self._heading, self._elev)
+            self._jload = False
+        out = np.empty((steps, 3 * D + 3))
+        self._jit(st, d[0], d[1], d[D - 1], sp, h, out)
+        self._speed = sp
+        states = []
+        t = self._t
+        a, b = 2 * D, 2 * D + 3
+        for o in out:
+            t += h
+            states.append(VehicleState(t, o[0:D], o[D:a], o[a:b], sp, o[b + 1:]))
+        self._t = t
+        self._state = states[-1]
+        return states
 
     def _make_state(self) -> VehicleState:
         act = (self._heading,) if self.dimension == 2 else (self._heading, self._elev)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from apfnav.control import jit as _cjit
 from apfnav.control.limits import MAX_SPEED, MAX_VEHICLE_RADIUS, MIN_LENGTH, MIN_SPEED
 from apfnav.errors import InputError
 from apfnav.sim.checks import finite_number
@@ -16,6 +17,7 @@ from apfnav.sim.vehicles._common import (
     as_dt,
     as_position,
     as_speed,
+    as_steps,
     make_state,
     wrap_angle,
 )
@@ -104,6 +106,13 @@ class Unicycle:
                                          high=MAX_SUBSTEP, unit=" s")
         self.energy_weights = np.array([1.0 / self.speed, 0.5 / self.turn_rate])
         self.energy_weights.setflags(write=False)
+        # the compiled step (apfnav.sim.jit_vehicle), unless a subclass changes the state
+        self._jit = None
+        if type(self)._make_state is Unicycle._make_state and _cjit.enabled():
+            from apfnav.sim.jit_vehicle import load, unicycle_kernel
+
+            self._jit = load(unicycle_kernel)
+            self._jst = np.zeros(5)
         self._state: VehicleState | None = None
         self.reset(np.zeros(2))
 
@@ -126,6 +135,7 @@ class Unicycle:
         self._v = 0.0
         self._w = 0.0
         self._t = 0.0
+        self._jload = True
         self._state = self._make_state()
         return self._state
 
@@ -137,6 +147,8 @@ class Unicycle:
         psi_d = math.atan2(dy, dx)
         n = max(1, math.ceil(h_total / self.max_substep - 1e-9))
         h = h_total / n
+        if self._jit is not None:  # the same loop, compiled (bit for bit)
+            return self._step_compiled(psi_d, v_cmd, h, n, h_total, 1)[0]
         wmax, k, aw, av = self.turn_rate, self.heading_gain, self.turn_accel, self.accel
         x, y, th, v, w = self._x, self._y, self._th, self._v, self._w
         for _ in range(n):
@@ -165,6 +177,41 @@ class Unicycle:
         self._t += h_total
         self._state = self._make_state()
         return self._state
+
+    def advance(self, direction, dt: float, speed: float | None = None,
+                steps: int = 1) -> list[VehicleState]:
+        """``steps`` consecutive :meth:`step` calls with the same arguments (one call of
+        the compiled kernel when the vehicle has one; the same states either way).
+        Returns the state after each step; the last is :attr:`state`."""
+        steps = as_steps(steps)
+        if self._jit is None:
+            return [self.step(direction, dt, speed) for _ in range(steps)]
+        dx, dy = as_direction(direction, 2)
+        h_total = as_dt(dt)
+        v_cmd = as_speed(speed, self.speed, self.speed)
+        n = max(1, math.ceil(h_total / self.max_substep - 1e-9))
+        return self._step_compiled(math.atan2(dy, dx), v_cmd, h_total / n, n, h_total, steps)
+
+    def _step_compiled(self, psi_d: float, v_cmd: float, h: float, n: int, h_total: float,
+                       steps: int) -> list[VehicleState]:
+        """``steps`` steps in one call of the compiled kernel."""
+        st = self._jst
+        if self._jload:  # after a reset: the state and the constants into the kernel's
+            st[:] = (self._x, self._y, self._th, self._v, self._w)
+            self._jpc = np.array((self.turn_rate, self.heading_gain, self.turn_accel,
+                                  self.accel))
+            self._jload = False
+        out = np.empty((steps, 10))
+        self._jit(st, self._jpc, psi_d, v_cmd, h, n, out)
+        self._x, self._y, self._th, self._v, self._w = st.tolist()
+        states = []
+        t = self._t
+        for o in out:
+            t += h_total
+            states.append(VehicleState(t, o[0:2], o[2:4], o[4:7], float(o[7]), o[8:10]))
+        self._t = t
+        self._state = states[-1]
+        return states
 
     def _make_state(self) -> VehicleState:
         c, s = math.cos(self._th), math.sin(self._th)
