@@ -62,11 +62,26 @@ def test_defaults_leave_the_hash_and_the_file_unchanged():
         ("", "drift_heading_deg = 10.0", "navigation.drift_heading_deg",
          "set navigation.drift > 0 too"),
         ("", "drif = 0.01", "navigation.drif", "did you mean 'drift'?"),
+        ("", "drift = 0.01\ndrift_correlation_m = 0.5", "navigation.drift_correlation_m",
+         "must be in [1, 1e6] m"),
+        ("", "drift_correlation_m = 100.0", "navigation.drift_correlation_m",
+         "set navigation.drift > 0 too"),
     ],
 )
 def test_bad_values_name_the_field(sensor, navigation, field, text):
     found = problems(with_fields(sensor, navigation))
     assert any(f == field and text in m for f, m in found), found
+
+
+def test_the_correlation_length_reaches_the_drift_model():
+    from apfnav.sim.navigation import DRIFT_CORRELATION
+
+    s = parse_scenario(with_fields("", "drift = 0.01\ndrift_correlation_m = 250.0"))
+    assert s.navigation.drift_correlation_m == 250.0
+    back = parse_scenario(s.to_toml())
+    assert back == s
+    assert parse_scenario(with_fields("", "drift = 0.01")).navigation.drift_correlation_m is None
+    assert DRIFT_CORRELATION == 1000.0  # the documented default
 
 
 def test_dead_rays_of_an_omni_sensor_are_counted_in_rays():

@@ -81,22 +81,26 @@ def vstate(p) -> VehicleState:
     return VehicleState(0.0, p, np.zeros_like(p), np.zeros(3), 1.0, np.zeros(0))
 
 
-def test_drift_direction_is_seeded_horizontal_and_fixed_when_given():
+def test_drift_angle_is_seeded_and_fixed_when_given():
     a = DeadReckoning.for_run(0.01, 3, seed=4)
     b = DeadReckoning.for_run(0.01, 3, seed=4)
     c = DeadReckoning.for_run(0.01, 3, seed=5)
-    assert np.array_equal(a.direction, b.direction) and not np.allclose(a.direction,
-                                                                        c.direction)
-    assert a.direction[2] == 0.0 and math.isclose(float(np.linalg.norm(a.direction)), 1.0)
-    fixed = DeadReckoning.for_run(0.02, 2, seed=9, heading=math.pi / 2)
-    assert np.allclose(fixed.error(100.0), [0.0, 2.0])  # 2 % of 100 m, towards +y
+    assert a == b and a.angle != c.angle and 0.0 <= a.angle < 2.0 * math.pi
+    walk = a.walk()
+    e = walk.advance([3.0, 4.0, -2.0])  # 5 m horizontally; depth is exact
+    assert e[2] == 0.0 and math.isclose(float(np.linalg.norm(e)), 0.05)
+    fixed = DeadReckoning.for_run(0.02, 2, seed=9, heading=math.pi / 2,
+                                  correlation=math.inf)
+    w = fixed.walk()
+    assert np.allclose(w.advance([100.0, 0.0]), [0.0, 2.0])  # 2 % of 100 m, left of +x
     with pytest.raises(ConfigError, match=r"DeadReckoning.drift: .*<= 1.0, got 2"):
         DeadReckoning.for_run(2, 2, seed=0)
 
 
 def test_the_controller_gets_the_estimated_pose_and_shifted_detections():
     inner = Recorder()
-    model = DeadReckoning.for_run(0.1, 2, seed=0, heading=0.0)  # 10 %, along +x
+    model = DeadReckoning.for_run(0.1, 2, seed=0, heading=0.0,  # 10 %, along the track
+                                  correlation=math.inf)
     ctrl = DriftingController(inner, model)
     det = np.array([[5.0, 1.0]])
     for x in (0.0, 3.0, 7.0):  # 7 m travelled in all

@@ -70,7 +70,7 @@ from apfnav.scenarios.toml_writer import dump_toml
 from apfnav.sim import vehicles
 from apfnav.sim.build import auv_kwargs
 from apfnav.sim.controllers import potential_config
-from apfnav.sim.navigation import MAX_DRIFT
+from apfnav.sim.navigation import DRIFT_CORRELATION, MAX_DRIFT, MIN_CORRELATION
 from apfnav.sim.world import (
     Box,
     Circle,
@@ -527,29 +527,37 @@ class SensorSpec(_Model):
 class NavigationSpec(_Model):
     """``[navigation]``: the position estimate the controller is given (a fault:
     ``docs/reliability.md``). The vehicle dead-reckons: its believed position drifts from
-    the true one by ``drift`` times the distance travelled, horizontally, at azimuth
-    ``drift_heading_deg`` (default: drawn from the run's seed); the controller gets that
-    position and the detections converted with it, collisions and arrival use the true
-    one (:mod:`apfnav.sim.navigation`)."""
+    the true one at ``drift`` m per metre travelled, horizontally, in a direction at an
+    angle to the track that does a random walk of correlation length
+    ``drift_correlation_m``, starting at ``drift_heading_deg`` (default: drawn from the
+    run's seed); the controller gets that position and the detections converted with it,
+    collisions and arrival use the true one (:mod:`apfnav.sim.navigation`)."""
 
     drift: Annotated[float, between(0, MAX_DRIFT)] = Field(
         0.0, ge=0, le=MAX_DRIFT,
         description="position error per metre travelled (0.01 = 1 % of the distance), "
                     "in [0, 1]; 0: exact navigation")
     drift_heading_deg: Annotated[float, between(-360, 360, unit="deg")] | None = Field(
-        None, description="azimuth of the error, deg, from +x towards +y (horizontal); "
-                          "default: drawn from the run's seed")
+        None, description="initial angle of the error's growth from the track, deg, "
+                          "counter-clockwise seen from above (0: along the track, 90: to its "
+                          "left); default: drawn from the run's seed")
+    drift_correlation_m: Annotated[float, between(MIN_CORRELATION, 1e6, unit="m")] | None = (
+        Field(None, description="correlation length of the drift angle's random walk, m; "
+                                f"default {DRIFT_CORRELATION:g} m"))
 
     @model_validator(mode="after")
     def _check(self) -> NavigationSpec:
         if self.drift_heading_deg is not None and self.drift == 0.0:
             raise_problems([("drift_heading_deg", "gives the direction of a drift: set "
                                                   "navigation.drift > 0 too")])
+        if self.drift_correlation_m is not None and self.drift == 0.0:
+            raise_problems([("drift_correlation_m", "shapes a drift: set navigation.drift > 0 "
+                                                    "too")])
         return self
 
     @property
     def drift_heading(self) -> float | None:
-        """Azimuth of the drift, rad (None: from the seed)."""
+        """Initial angle of the drift from the track, rad (None: from the seed)."""
         return None if self.drift_heading_deg is None else math.radians(self.drift_heading_deg)
 
 

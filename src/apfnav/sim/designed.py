@@ -54,7 +54,7 @@ def scenario_profiles(scenario: Any) -> tuple[Any, Any]:
             raise ConfigError("sensor.dead_beams: every beam is dead; the design needs one "
                               "that returns")
         sensor = SensorProfile(range=sensor.range, beams_deg=alive,
-                               false_rate=sensor.false_rate)
+                               false_rate=sensor.false_rate, noise_std=sensor.noise_std)
     return profile, sensor
 
 

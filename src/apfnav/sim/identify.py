@@ -225,19 +225,22 @@ def sensor_profile(sensor: Any) -> SensorProfile:
     """The :class:`SensorProfile` of a simulator sensor (:class:`~apfnav.sim.sensors.
     OmniSensor`, :class:`~apfnav.sim.sensors.BeamSensor`, :class:`~apfnav.sim.sensors.
     LidarSensor`: its range and field of view, its ray count, which sets the angular
-    step of the scan, and its false-echo rate)."""
+    step of the scan, its false-echo rate and its range noise)."""
 
     false = float(getattr(sensor, "false_rate", 0.0))
+    noise = float(getattr(sensor, "noise_std", 0.0))
     if isinstance(sensor, BeamSensor):
         beams = [(round(math.degrees(b.azimuth), 9), round(math.degrees(b.elevation), 9))
                  for b in sensor.beams]
-        return SensorProfile(range=sensor.max_range, beams_deg=beams, false_rate=false)
+        return SensorProfile(range=sensor.max_range, beams_deg=beams, false_rate=false,
+                             noise_std=noise)
     if isinstance(sensor, LidarSensor):
         return SensorProfile(range=sensor.max_range, kind="lidar",
                              fov_deg=math.degrees(sensor.fov), rays=int(sensor.rays),
-                             false_rate=false)
+                             false_rate=false, noise_std=noise)
     if isinstance(sensor, OmniSensor):
-        return SensorProfile(range=sensor.max_range, kind="omni", false_rate=false)
+        return SensorProfile(range=sensor.max_range, kind="omni", false_rate=false,
+                             noise_std=noise)
     raise ConfigError(f"sensor: expected an OmniSensor, BeamSensor or LidarSensor, "
                       f"got {type(sensor).__name__}")
 

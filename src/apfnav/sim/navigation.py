@@ -8,21 +8,48 @@ argument, the ``state`` it is given, and the detections converted to world point
 estimated pose, as the vehicle's own software would. The simulator keeps the truth for
 everything else (collisions, arrival, the recorded trajectory and the metrics).
 
-Drift model (world frame, z up, metres): after a path of length ``s`` (m, summed over the
-controller's steps from the true positions), the estimate is
+Drift model (world frame, z up, metres, radians; ``docs/reliability.md``). A DVL/INS
+(or compass/DVL) dead reckoning integrates the measured velocity. Its error is dominated
+by biases fixed in the *vehicle's* frame: a scale-factor error of the velocity log (an
+error along the track) and a heading or alignment error (across it); the white noise of
+the velocity measurement adds a much smaller sqrt(distance) part, neglected here. A
+bias makes the error grow in proportion to the distance travelled, which is how drift is
+specified ("0.1 % of distance travelled"); the biases wander slowly (sound speed, bottom
+type and altitude change the log's scale; the heading error of a compass changes with
+heading and local anomalies, that of a gyrocompass with its Schuler and earth-rate
+terms). :class:`DeadReckoning` therefore models the error ``e`` after a horizontal path
+``s`` (m) as
 
-    estimate = true position + drift * s * u
+    de = drift * R(alpha(s)) t(s) ds,    alpha(s + ds) = alpha(s) + sqrt(2 ds / L) N(0, 1)
 
-with ``u`` a horizontal unit vector (x, y; z = 0 in 3D: depth comes from a pressure
-sensor, which does not drift) at the azimuth ``drift_heading`` (rad from +x towards +y),
-or, when none is given, at an azimuth drawn uniformly from the run's seed (its own random
-stream, ``numpy.random.default_rng([seed, DRIFT_STREAM])``, so the sensor's noise of a
-drifting run is the one of the run without drift). Heading and attitude are taken as
-exact (a gyrocompass), so a detection at range r along the true ray direction d becomes
+with ``t`` the unit horizontal direction of the true track, ``R(alpha)`` a rotation by
+``alpha`` (rad, counter-clockwise seen from above: 0 along the track, the believed
+position runs ahead; pi/2 to the left), and ``alpha`` a random walk with correlation
+length ``L`` (m): ``E[cos(alpha(s + l) - alpha(s))] = exp(-l / L)``. So:
+
+- the error grows at exactly ``drift`` metres per metre travelled, and
+  ``|e(s)| <= drift * s`` always (equal on a straight track with ``L`` infinite);
+- on a straight track ``E|e(s)|^2 = 2 drift^2 L^2 (x - 1 + exp(-x))``, ``x = s / L``:
+  ``drift * s`` for ``s << L``, a random walk ``drift * sqrt(2 L s)`` for ``s >> L``;
+- the error turns with the vehicle (a bias in its frame): on a closed loop with ``L``
+  infinite it returns to zero.
+
+``L`` defaults to :data:`DRIFT_CORRELATION` (1 km: the biases change over hundreds of
+metres to kilometres, so over one avoidance run the error stays close to its stated rate;
+the walk shows in long runs and in the error's direction turning with the course); a
+fault variant's ``drift_correlation_m`` (or a scenario's ``[navigation]
+drift_correlation_m``, read when the scenario has one) replaces it. ``alpha(0)``
+is ``drift_heading`` (rad) or, when none is given, drawn uniformly from the
+run's seed. The walk has a random stream of its own,
+``numpy.random.default_rng([seed, DRIFT_STREAM])`` (first the initial angle, drawn even
+when one is given, then one normal per step that moves), so the sensor's noise of a
+drifting run is the one of the run without drift. Depth is exact (a pressure sensor, no
+vertical error, ``s`` is the horizontal path); heading and attitude are taken as exact
+for the sensor, so a detection at range r along the true ray direction d becomes
 ``estimate + r d`` = its true point shifted by the same error. The controller's stored
-points therefore smear as the error grows, as on a vehicle; a drift that ends larger than
-the goal radius leaves the vehicle short of the goal by design (it stops where it *thinks*
-the goal is).
+points therefore smear as the error changes, as on a vehicle; an error that ends larger
+than the goal radius leaves the vehicle short of the goal by design (it stops where it
+*thinks* the goal is).
 
 :func:`equip` is the simulator's hook (:func:`apfnav.sim.simulate.simulate`): it builds
 the run's sensor with the scenario's ``[sensor] dead_beams`` and wraps the controller when
@@ -34,9 +61,10 @@ the same bit for bit.
 "apfnav.sim.navigation:with_faults"``): it runs a registered controller (``controller``,
 default ``"potential"``, with its ``overrides``) under a fault variant given as ``params``
 (``noise_std``, ``dropout``, ``false_rate``, ``dead_beams``, ``drift``,
-``drift_heading_deg``), which replace the scenario's values in :func:`equip`. One suite
-then runs the same worlds and seeds under each fault, and ``apfnav report`` pairs each
-variant with the variant without faults (``params = { controller = "potential" }``).
+``drift_heading_deg``, ``drift_correlation_m``), which replace the scenario's values in
+:func:`equip`. One suite then runs the same worlds and seeds under each fault, and
+``apfnav report`` pairs each variant with the variant without faults
+(``params = { controller = "potential" }``).
 """
 
 from __future__ import annotations
@@ -56,10 +84,13 @@ from apfnav.sim.checks import finite_number
 from apfnav.sim.controllers import resolve
 
 __all__ = [
+    "DRIFT_CORRELATION",
     "DRIFT_STREAM",
     "FAULT_KEYS",
+    "MIN_CORRELATION",
     "MAX_DRIFT",
     "DeadReckoning",
+    "DriftWalk",
     "DriftingController",
     "FaultedController",
     "Faults",
@@ -72,10 +103,17 @@ MAX_DRIFT = 1.0
 the vehicle moves)."""
 
 DRIFT_STREAM = 0x6E6176
-"""Second word of the seed of the drift direction's random stream (``[seed, this]``)."""
+"""Second word of the seed of the drift walk's random stream (``[seed, this]``)."""
+
+DRIFT_CORRELATION = 1000.0
+"""Default correlation length of the drift angle's random walk, m (module docstring)."""
+
+MIN_CORRELATION = 1.0
+"""Smallest correlation length, m (shorter: the error's direction would turn faster than
+a vehicle's biases change)."""
 
 FAULT_KEYS = ("noise_std", "dropout", "false_rate", "dead_beams", "drift",
-              "drift_heading_deg")
+              "drift_heading_deg", "drift_correlation_m")
 """The fault parameters of a :data:`with_faults` variant."""
 
 
@@ -84,77 +122,144 @@ FAULT_KEYS = ("noise_std", "dropout", "false_rate", "dead_beams", "drift",
 
 @dataclass(frozen=True)
 class DeadReckoning:
-    """A position estimate whose error grows linearly with the distance travelled.
+    """The parameters of a run's dead-reckoning drift (module docstring): the error grows
+    at ``drift`` m per m of horizontal path, in a direction at ``angle`` from the track
+    that does a random walk of correlation length ``correlation``.
 
     Attributes:
         drift: error per metre travelled (0.01 = 1 % of the distance), in [0, MAX_DRIFT].
-        direction: (D,) unit world-frame direction of the error (horizontal, z = 0).
+        angle: initial angle of the error's growth from the track, rad, counter-clockwise
+            seen from above (0: along the track, pi/2: to its left).
+        correlation: correlation length of the angle's random walk, m, in
+            [MIN_CORRELATION, inf] (inf: a fixed angle, the error of constant biases).
+        seed: seed of the walk's random stream (``[seed, DRIFT_STREAM]``), an int >= 0.
+        dimension: 2 or 3 (the error is (D,), horizontal: z = 0 in 3D).
     """
 
     drift: float
-    direction: np.ndarray
+    angle: float = 0.0
+    correlation: float = DRIFT_CORRELATION
+    seed: int = 0
+    dimension: int = 2
 
     def __post_init__(self) -> None:
         drift = finite_number(self.drift, "drift", owner="DeadReckoning", low=0.0,
                               high=MAX_DRIFT)
-        u = np.array(self.direction, dtype=float)
-        if u.ndim != 1 or u.shape[0] not in (2, 3) or not np.all(np.isfinite(u)) \
-                or not abs(float(u @ u) - 1.0) <= 1e-9:
-            raise ConfigError(f"DeadReckoning.direction: expected a unit vector of shape "
-                              f"(2,) or (3,), got {np.asarray(self.direction).tolist()}")
-        u.setflags(write=False)
+        angle = finite_number(self.angle, "angle", owner="DeadReckoning",
+                              low=-4.0 * math.pi, high=4.0 * math.pi)
+        corr = self.correlation
+        if not (isinstance(corr, int | float | np.floating) and not isinstance(corr, bool)
+                and (corr == math.inf or MIN_CORRELATION <= corr <= MAX_LENGTH)):
+            raise ConfigError(f"DeadReckoning.correlation: expected a number in "
+                              f"[{MIN_CORRELATION:g}, {MAX_LENGTH:g}] m or inf, got {corr!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer) \
+                or self.seed < 0:
+            raise ConfigError(f"DeadReckoning.seed: expected an integer >= 0, got "
+                              f"{self.seed!r}")
+        if self.dimension not in (2, 3):
+            raise ConfigError(f"DeadReckoning.dimension: expected 2 or 3, got "
+                              f"{self.dimension!r}")
         object.__setattr__(self, "drift", drift)
-        object.__setattr__(self, "direction", u)
+        object.__setattr__(self, "angle", angle)
+        object.__setattr__(self, "correlation", float(corr))
+        object.__setattr__(self, "seed", int(self.seed))
 
     @classmethod
     def for_run(cls, drift: float, dimension: int, seed: int,
-                heading: float | None = None) -> DeadReckoning:
-        """The drift of a run: at azimuth ``heading`` (rad, from +x towards +y) or, when
-        None, at an azimuth drawn from ``seed`` (stream ``[seed, DRIFT_STREAM]``)."""
+                heading: float | None = None,
+                correlation: float | None = None) -> DeadReckoning:
+        """The drift of a run: initial angle ``heading`` (rad from the track, counter-
+        clockwise) or, when None, one drawn uniformly from ``seed`` (the walk's stream);
+        ``correlation`` m (None: :data:`DRIFT_CORRELATION`)."""
         if heading is None:
-            rng = np.random.default_rng([int(seed), DRIFT_STREAM])
-            heading = float(rng.uniform(0.0, 2.0 * math.pi))
+            heading = float(cls._stream(int(seed)).uniform(0.0, 2.0 * math.pi))
         else:
             heading = finite_number(heading, "drift_heading", owner="DeadReckoning",
                                     low=-4.0 * math.pi, high=4.0 * math.pi)
-        u = [math.cos(heading), math.sin(heading)] + ([0.0] if dimension == 3 else [])
-        return cls(drift, np.array(u))
+        corr = DRIFT_CORRELATION if correlation is None else correlation
+        return cls(drift, heading, corr, int(seed), int(dimension))
 
-    def error(self, travelled: float) -> np.ndarray:
-        """Estimate minus truth, m, (D,), after ``travelled`` metres."""
-        return (self.drift * float(travelled)) * self.direction
+    @staticmethod
+    def _stream(seed: int) -> np.random.Generator:
+        return np.random.default_rng([int(seed), DRIFT_STREAM])
+
+    def walk(self) -> DriftWalk:
+        """A new error walk from zero error (its own random stream, from the seed)."""
+        return DriftWalk(self)
+
+
+class DriftWalk:
+    """The error of one run, advanced step by step with the true displacement.
+
+    Attributes:
+        error: (D,) estimate minus truth, m, world frame (z = 0).
+        travelled: horizontal path length so far, m.
+        angle: present angle of the error's growth from the track, rad.
+    """
+
+    def __init__(self, model: DeadReckoning) -> None:
+        self.model = model
+        self._rng = DeadReckoning._stream(model.seed)
+        self._rng.uniform(0.0, 2.0 * math.pi)  # the seeded initial angle's draw
+        self.angle = model.angle
+        self.travelled = 0.0
+        self.error = np.zeros(model.dimension)
+        self._sigma = (0.0 if model.correlation == math.inf
+                       else math.sqrt(2.0 / model.correlation))
+
+    def advance(self, displacement: Any) -> np.ndarray:
+        """Add a true displacement (m, (D,), world frame) and return the new error."""
+        d = np.asarray(displacement, dtype=float)
+        dx, dy = float(d[0]), float(d[1])
+        ds = math.hypot(dx, dy)
+        if not ds > 0.0 or not math.isfinite(ds):
+            return self.error
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        k = self.model.drift  # drift * ds * R(angle) (d / ds)
+        self.error = self.error.copy()
+        self.error[0] += k * (c * dx - s * dy)
+        self.error[1] += k * (s * dx + c * dy)
+        self.travelled += ds
+        if self._sigma > 0.0:
+            self.angle += self._sigma * math.sqrt(ds) * float(self._rng.standard_normal())
+        return self.error
 
 
 class DriftingController:
     """A controller given the dead-reckoned pose instead of the true one.
 
-    Each :meth:`step` adds the distance from the previous step's true position to the
-    path length ``s``, then calls the wrapped controller with ``position + e``, the
-    detections shifted by ``e`` and the ``state`` with that position, where
-    ``e = model.error(s)`` (see the module docstring). Other attributes (``memory``,
-    ``name``, ...) are the wrapped controller's.
+    Each :meth:`step` advances the run's :class:`DriftWalk` with the displacement from
+    the previous step's true position, then calls the wrapped controller with
+    ``position + e``, the detections shifted by ``e`` and the ``state`` with that
+    position (see the module docstring). Other attributes (``memory``, ``name``, ...)
+    are the wrapped controller's.
     """
 
     def __init__(self, controller: Any, model: DeadReckoning) -> None:
         self.controller = controller
         self.model = model
-        self.travelled = 0.0
+        self.walk = model.walk()
         self._last: np.ndarray | None = None
 
     def __getattr__(self, name: str) -> Any:
-        if name in ("controller", "model", "travelled", "_last"):  # not yet set
+        if name in ("controller", "model", "walk", "_last"):  # not yet set
             raise AttributeError(name)
         return getattr(self.controller, name)
 
     @property
     def error(self) -> np.ndarray:
         """Present estimate minus truth, m, (D,)."""
-        return self.model.error(self.travelled)
+        return self.walk.error
+
+    @property
+    def travelled(self) -> float:
+        """Horizontal path length so far, m."""
+        return self.walk.travelled
 
     def reset(self) -> None:
-        """Reset the wrapped controller and the dead reckoning (no distance travelled)."""
+        """Reset the wrapped controller and the dead reckoning (a new walk, zero error)."""
         self.controller.reset()
-        self.travelled = 0.0
+        self.walk = self.model.walk()
         self._last = None
 
     def step(self, position: Any, detections: Any, t: float, state: Any = None) -> Any:
@@ -162,10 +267,9 @@ class DriftingController:
         m, world frame; ``detections`` (N, D) world points from the true pose)."""
         p = np.asarray(position, dtype=float)
         if self._last is not None:
-            d = p - self._last
-            self.travelled += math.sqrt(float(d @ d))
+            self.walk.advance(p - self._last)
         self._last = p.copy()
-        e = self.model.error(self.travelled)
+        e = self.walk.error
         believed = p + e
         pts = np.asarray(detections, dtype=float)
         if pts.size:
@@ -188,8 +292,10 @@ class Faults:
         false_rate: probability per ray and scan of a spurious echo, in [0, 1].
         dead_beams: beam (beams sensor) or ray (omni, lidar) indices that never return.
         drift: navigation drift, fraction of the distance travelled, in [0, MAX_DRIFT].
-        drift_heading_deg: azimuth of the drift, deg from +x towards +y (None: from the
-            seed).
+        drift_heading_deg: initial angle of the drift's growth from the track, deg,
+            counter-clockwise (0: along the track; None: from the seed).
+        drift_correlation_m: correlation length of the drift angle's random walk, m, in
+            [MIN_CORRELATION, MAX_LENGTH] (None: the scenario's, else DRIFT_CORRELATION).
     """
 
     noise_std: float | None = None
@@ -198,6 +304,7 @@ class Faults:
     dead_beams: tuple[int, ...] | None = None
     drift: float | None = None
     drift_heading_deg: float | None = None
+    drift_correlation_m: float | None = None
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], owner: str = "with_faults") -> Faults:
@@ -225,8 +332,12 @@ class Faults:
         if heading is not None:
             heading = finite_number(heading, "drift_heading_deg", owner=owner, low=-360.0,
                                     high=360.0)
+        corr = params.get("drift_correlation_m")
+        if corr is not None:
+            corr = finite_number(corr, "drift_correlation_m", owner=owner,
+                                 low=MIN_CORRELATION, high=MAX_LENGTH)
         return cls(num("noise_std", MAX_LENGTH), num("dropout", 1.0), num("false_rate", 1.0),
-                   dead, num("drift", MAX_DRIFT), heading)
+                   dead, num("drift", MAX_DRIFT), heading, corr)
 
     @property
     def sensor_changes(self) -> dict[str, Any]:
@@ -281,11 +392,14 @@ def _factory(scenario: Any, controller: str = "potential",
              overrides: Mapping[str, Any] | None = None, noise_std: float | None = None,
              dropout: float | None = None, false_rate: float | None = None,
              dead_beams: Any = None, drift: float | None = None,
-             drift_heading_deg: float | None = None, vehicle: Any = None) -> FaultedController:
+             drift_heading_deg: float | None = None,
+             drift_correlation_m: float | None = None,
+             vehicle: Any = None) -> FaultedController:
     """A registered controller run under a fault variant (see the module docstring)."""
     params = {"controller": controller, "overrides": overrides, "noise_std": noise_std,
               "dropout": dropout, "false_rate": false_rate, "dead_beams": dead_beams,
-              "drift": drift, "drift_heading_deg": drift_heading_deg}
+              "drift": drift, "drift_heading_deg": drift_heading_deg,
+              "drift_correlation_m": drift_correlation_m}
     name, inner_overrides, faults = _split(params)
     _check_dead_beams(scenario, faults.dead_beams, "with_faults")
     inner = resolve(name).build(_faulted(scenario, faults), inner_overrides, vehicle)
@@ -348,7 +462,8 @@ def equip(scenario: Any, ctrl: Any, seed: int,
 
     The sensor is ``make_sensor(scenario)`` with the scenario's ``[sensor] dead_beams``;
     a :class:`FaultedController` (:data:`with_faults`) replaces the scenario's error
-    parameters and drift with its own and is unwrapped; a drift > 0 (the scenario's
+    parameters and drift (rate, initial angle, correlation length) with its own and is
+    unwrapped; a drift > 0 (the scenario's
     ``[navigation] drift`` or the variant's) wraps the controller in a
     :class:`DriftingController`. Nothing set: ``make_sensor(scenario)`` and ``ctrl``.
     """
@@ -360,6 +475,7 @@ def equip(scenario: Any, ctrl: Any, seed: int,
     nav = getattr(scenario, "navigation", None)
     drift = float(getattr(nav, "drift", 0.0) or 0.0)
     heading_deg = getattr(nav, "drift_heading_deg", None)
+    corr = getattr(nav, "drift_correlation_m", None)  # a scenario field, when there is one
     faults = getattr(ctrl, "injected_faults", None)
     if isinstance(ctrl, FaultedController):
         ctrl = ctrl.controller
@@ -368,10 +484,13 @@ def equip(scenario: Any, ctrl: Any, seed: int,
         if faults.drift is not None:
             drift = faults.drift
             heading_deg = faults.drift_heading_deg
+        if faults.drift_correlation_m is not None:
+            corr = faults.drift_correlation_m
     if changes:
         sensor = sensor.with_errors(**changes)
     if drift > 0.0:
         heading = None if heading_deg is None else math.radians(float(heading_deg))
-        model = DeadReckoning.for_run(drift, int(scenario.dimension), int(seed), heading)
+        model = DeadReckoning.for_run(drift, int(scenario.dimension), int(seed), heading,
+                                      None if corr is None else float(corr))
         ctrl = DriftingController(ctrl, model)
     return sensor, ctrl
