@@ -239,6 +239,26 @@ def test_a_coordinate_counts_once_confirmed(dim):
     assert plain.step(x, echo, 0.0).direction[1] < -0.01  # the paper: at once
 
 
+def test_an_escape_that_ends_unpins_what_the_sensor_saw():
+    start, goal, pts = SYMMETRIC["2d-on-line"]
+    ctrl = AvoidanceController(CFG, goal)
+    step, seen = ctrl.step, []
+
+    def watched(*args, **kwargs):
+        cmd = step(*args, **kwargs)
+        mem = ctrl.memory
+        seen.append((cmd.mode, int((mem.pinned & ~mem.virtual).sum())))
+        return cmd
+
+    ctrl.step = watched
+    out = run_ideal(ctrl, start, goal, pts, duration=100.0)
+    assert out.reached and out.commands[-1].escapes >= 1
+    ends = [k for k in range(1, len(seen)) if seen[k - 1][0] == "escape" and seen[k][0] == "track"]
+    assert ends
+    assert max(n for mode, n in seen if mode == "escape") > 0  # pinned during the escape
+    assert all(seen[k][1] == 0 for k in ends)  # unpinned as it ends
+
+
 def test_an_unconfirmed_echo_does_not_start_an_escape():
     goal = np.array([100.0, 0.0])
     cfg = ControllerConfig(sensor_range=20.0, confirm_hits=3)

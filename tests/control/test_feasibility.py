@@ -4,15 +4,20 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
+from apfnav.control.design import design
 from apfnav.control.feasibility import (
     climb_distance,
     feasibility,
+    level_spacing,
     sidestep_distance,
     turn_bearing,
+    view_capacity,
     wall_distance,
 )
+from apfnav.control.memory import ObstacleMemory
 from apfnav.control.profiles import SensorProfile, VehicleProfile
 from apfnav.errors import ConfigError
 
@@ -125,3 +130,75 @@ def test_bad_inputs():
         feasibility(remus(), SensorProfile.paper_beams(), sidestep=-1.0)
     with pytest.raises(ConfigError, match="vehicle"):
         feasibility("remus", SensorProfile.paper_beams())  # type: ignore[arg-type]
+
+
+# -- the memory a beam sonar's view needs (view_capacity) ------------------------------
+
+
+def test_view_capacity_of_the_fan_by_hand():
+    """77 beams, 5 deg apart at depth: at 30 m the returns lie 2.62 m apart, (2.62 /
+    1.5)^2 = 3.05 merged coordinates per beam, plus one scan: 312."""
+    fan = SensorProfile.forward_looking(30.0)
+    assert math.isclose(level_spacing(fan), math.radians(5.0))
+    per_beam = (30.0 * math.radians(5.0) / 1.5) ** 2
+    assert view_capacity(fan, 1.5) == math.ceil(77 * (per_beam + 1.0)) == 312
+    # the view's area grows with the range squared
+    assert view_capacity(SensorProfile.forward_looking(60.0), 1.5) == math.ceil(
+        77 * (4.0 * per_beam + 1.0))
+    # returns closer than the merge distance: one coordinate per beam, plus the scan
+    assert view_capacity(fan, 10.0) == 2 * 77
+
+
+def test_view_capacity_needs_a_beam_fan():
+    assert view_capacity(SensorProfile.paper_beams(30.0), 1.5) is None  # one level beam
+    with pytest.raises(ConfigError, match="merge_distance"):
+        view_capacity(SensorProfile.forward_looking(30.0), -1.0)
+
+
+def _fan_returns(sensor: SensorProfile, x0: float, wall_x: float) -> np.ndarray:
+    """Returns of ``sensor``'s beams (vehicle level, heading +x, at (x0, 0, 0)) on the plane
+    x = wall_x, within its range, m."""
+    az = np.radians([a for a, _ in sensor.beams_deg])
+    el = np.radians([e for _, e in sensor.beams_deg])
+    u = np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    t = (wall_x - x0) / u[:, 0]
+    ok = (u[:, 0] > 1e-9) & (t <= sensor.range)
+    return np.array([x0, 0.0, 0.0]) + t[ok, None] * u[ok]
+
+
+def test_designed_fan_capacity_stores_the_next_scan_after_an_escape_pins_a_wall():
+    """A REMUS with the fan closes on a wall across its track, an escape pins all that is
+    stored, and the next scan (of a part of the wall not seen before, after a turn) must
+    still be stored: with the designed capacity it is; with the default 64 the pinned
+    wall fills the memory and the vehicle is blind to the rest (what the wall worlds
+    showed: the nearest stored point 25 m off while the hull touched the wall)."""
+    fan = SensorProfile.forward_looking(30.0)
+    d = design(remus(), fan)
+    v = d.values
+    assert v["descent"] == "reachable"
+    assert v["capacity"] == view_capacity(fan, v["merge_distance"]) > 64
+    goal = np.array([150.0, 0.0, 0.0])
+    stored = {}
+    for cap in (v["capacity"], 64):
+        mem = ObstacleMemory(capacity=cap, merge_distance=v["merge_distance"],
+                             forget_distance=v["forget_distance"], dimension=3,
+                             use_jit=False)
+        for i, x0 in enumerate(np.arange(0.0, 20.0, 0.15)):  # 0.1 s scans at 1.5 m/s
+            mem.add(_fan_returns(fan, x0, 30.0), 0.1 * i, np.array([x0, 0.0, 0.0]), goal)
+        mem.pin_near(np.array([20.0, 0.0, 0.0]), v["pin_radius"])  # the escape
+        before = len(mem)
+        side = _fan_returns(fan, 20.0, 30.0) + np.array([0.0, 100.0, 0.0])  # unseen wall
+        mem.add(side, 99.0, np.array([20.0, 100.0, 0.0]), goal)
+        stored[cap] = len(mem) - before
+    fresh = ObstacleMemory(capacity=v["capacity"], merge_distance=v["merge_distance"],
+                           forget_distance=v["forget_distance"], dimension=3, use_jit=False)
+    fresh.add(side, 99.0, np.array([20.0, 100.0, 0.0]), goal)
+    assert stored[v["capacity"]] == len(fresh) > 0  # all of the scan, merged as alone
+    assert stored[64] == 0
+
+
+def test_no_view_capacity_without_the_reachable_descent():
+    d = design(remus(), SensorProfile.paper_beams(30.0))
+    assert d.values["descent"] == "gradient"
+    assert d.values.get("capacity") != view_capacity(SensorProfile.forward_looking(30.0),
+                                                     d.values["merge_distance"])

@@ -64,6 +64,19 @@ def test_pin_point_stores_virtual_obstacle_with_gain_even_when_full():
     assert m.gains[m.pinned].tolist() == [3.0]
 
 
+def test_unpin_seen_keeps_the_virtual_obstacle_pinned_and_frees_the_capacity():
+    m = ObstacleMemory(2, 3, merge_distance=0.1, forget_distance=1e9)
+    m.add(np.array([[10.0, 0.0], [12.0, 0.0]]), 0.0, X0, GOAL)
+    m.pin_near(np.array([11.0, 0.0]), 5.0)
+    m.pin_point(np.array([0.0, 0.0]), 1.0, gain=2.0)
+    m.add(np.array([[30.0, 0.0]]), 2.0, X0, GOAL)
+    assert (30.0, 0.0) not in {tuple(p) for p in m.points}  # all pinned: dropped
+    assert m.unpin_seen() == 1
+    assert m.pinned.tolist() == [False, False, True] and m.virtual[m.pinned].all()
+    m.add(np.array([[5.0, 0.0]]), 3.0, X0, GOAL)  # now it competes: the farthest goes
+    assert {tuple(p) for p in m.points} == {(10.0, 0.0), (5.0, 0.0), (0.0, 0.0)}
+
+
 def test_views_are_read_only_and_reset_clears():
     m = ObstacleMemory(2, 4, 0.1, 5.0)
     m.add(np.array([[1.0, 1.0]]), 0.0, X0, GOAL)

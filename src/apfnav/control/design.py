@@ -36,7 +36,12 @@ from apfnav.control.config import (
     ResolvedConfig,
     nested_table,
 )
-from apfnav.control.feasibility import Feasibility, feasibility, level_spacing
+from apfnav.control.feasibility import (
+    Feasibility,
+    feasibility,
+    level_spacing,
+    view_capacity,
+)
 from apfnav.control.profiles import SensorProfile, VehicleProfile
 from apfnav.errors import ConfigError, unknown_names
 
@@ -47,6 +52,25 @@ FREE_CONSTANTS: Mapping[str, float] = MappingProxyType({
     # pull) as a fraction of a turner's reaction distance R + L. Seeded from apfnav 0.1's
     # AUV set: sqrt(0.3) * 20.8 m = 11.39 m, over R + L = 20.8 + 2.51 m of the REMUS profile.
     "balance_fraction": 0.489,
+    # Floor of a turner's balance distance, in (sidestep offset + h): a return is a point
+    # of a body the sensor did not see across (DEFAULT_SIDESTEP, 4 m: the obstacle edge
+    # the sidestep figure steps aside from), so one coordinate's push must balance the
+    # goal's pull before the hull reaches that body. Binds only where c_b (R + L) is
+    # smaller: Prestero's REMUS (R 4.0 m: b 2.63 m -> 4.5 m), not the MSS REMUS (11.4 m).
+    # Fitted on the Prestero REMUS with the paper's beams, generator blocks 980-983
+    # (sphere_forest 15, pillar_field 15, seabed_ridges 10, wall_3d 15 worlds): collisions
+    # of 55 by balance distance 2.63 m (none) 18, 3.8 m 7, 4.5 m (1.0) 7, 5.4 m 6,
+    # 7.6 m 6, 10.7 m 7; held out (blocks 984-987, 55 worlds): none 23 (20 control
+    # failures), 1.0 -> 11 (7). A larger floor on the speed and current variants (block
+    # 988, 120 worlds, with the agile path rule): 1.0 -> 6 collisions, 5 timeouts; 1.5 ->
+    # 4, 14; 2.0 -> 6, 13. Where the floor binds (an agile turner) path_halfwidth is the
+    # paper's 0.5 S, as for a vehicle that turns on the spot (no new constant): blocks
+    # 980-983, with the floor, path_halfwidth 1.47 m (0.25 D_w) 6 collisions (4 control
+    # failures), 4.5 m 5, 6 m 7, 9 m 2, 13.5 m 1, 15 m (0.5 S) 1 (0), 20 m 2, 1000 m 4;
+    # held out 984-987: 1.47 m 8 (4), 15 m 2 (0). The MSS REMUS (floor not binding) was
+    # indifferent to path_halfwidth on 90 worlds (blocks 990-993: 5.95 m 29, 9 m 31,
+    # 13.5 m 30, 15 m 32 collisions), so its rule is kept.
+    "balance_floor_sidesteps": 1.0,
     # braking_factor of a vehicle that cannot stop: the fraction of a braking push kept
     # (the rest steers). Seeded from apfnav 0.1's AUV set (REMUS, minimum speed 1.2 m/s): 0.6.
     "braking_no_stop": 0.6,
@@ -108,6 +132,30 @@ FREE_CONSTANTS: Mapping[str, float] = MappingProxyType({
     # distance (2 pi x influence / v each), plus the heading lag.
     # Training: 0.7 -> 32, 1.0 -> 33, 1.5 -> 30.
     "scan_window_turns": 1.0,
+    # --- faults: a sensor's false echoes (SensorProfile.false_rate) make stored
+    # coordinates confirm: confirm_hits = 2 + floor(F / this), F = ray_count x false_rate
+    # the false echoes a scan returns (the chance echoes that fall on one stored false
+    # echo during its life grow in proportion to F, so must the hits that tell a real
+    # obstacle from them). Fitted on training worlds of generator blocks 940
+    # (random_circles) and 941 (random_polygons), 40 each, the point robot with 72 rays
+    # and 1 % false echoes (F = 0.72), never on a shipped suite (docs/reliability.md,
+    # "Design rules for faults"): arrived of 80 with confirm 2: 28, 3: 78, 4: 76, 6, 8
+    # and 12: 80 (no collision). 0.15 gives 6, the least that arrived everywhere (an
+    # all-round profile counts 64 rays, F = 0.64: 0.064 to 0.16 give 6 to 12); the three
+    # beams at 1 % (F = 0.03) keep 2 (80 3D worlds: confirm 2 -> 46 arrived, 3 -> 46).
+    "confirm_false_echoes": 0.15,
+    # A noisy range (SensorProfile.noise_std, m): merge_distance is at least this many
+    # standard deviations, so one surface's scattered returns merge into one averaged
+    # coordinate, but at most merge_noise_hulls hull radii (a coarser memory puts its
+    # coordinates that far off the surface and closes passages). Fitted on the training
+    # worlds above (blocks 940-941, 80 worlds, the point robot, h = 0.3 m, whose
+    # noise-free merge is 2h = 0.6 m). 0.5 m noise, arrived of 80 with merge 0.6 m: 76
+    # (4 collisions), 1.0 m (2 sd): 79, 1.5 m: 79 (none); kept the finer. 2 m noise:
+    # merge 0.6: 42 (17 collisions), 1.0: 55 (4), 1.5 (5 h): 71 (5), 2.5: 65 (15), 4.0
+    # (2 sd): 52 (26). (A reaction distance grown by the noise did worse: 1.3 m -> 60 of
+    # 80 at 0.5 m.) Untrained for other vehicles (the AUV: merge 2.5 m at 2 m noise).
+    "merge_noise_stds": 2.0,
+    "merge_noise_hulls": 5.0,
 })
 """The free constants of the method, name -> value (dimensionless): each comment says
 whether it is seeded from an apfnav 0.1 set or fitted on training worlds, and which.
@@ -208,6 +256,7 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
     wide = feas.looks_ahead and feas.level_azimuth + 1e-9 >= feas.turn_bearing
     reachable = (not spot) and wide
     # reaction distance and the obstacle weight
+    floored = False  # the balance distance's floor binds (an agile turner)
     if spot:
         react = max(big_l + h, f["reaction_distance"] * s)
         put("reaction_distance", react,
@@ -217,6 +266,11 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
                         "reaction distance (w_o = 1, the paper's)")
     else:
         balance = c["balance_fraction"] * (r + big_l)
+        # the floor: with the gradient descent only (the reachable descent scores paths
+        # against the clearance, not one coordinate's balance)
+        floor = 0.0 if reachable else c["balance_floor_sidesteps"] * (feas.sidestep_offset + h)
+        floored = floor > balance
+        balance = max(balance, floor)
         react = r if reachable else r + big_l
         if reachable:
             put("reaction_distance", react,
@@ -226,9 +280,14 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
             put("reaction_distance", react,
                 f"R + L = {r:.2f} + {big_l:.2f} m (turning radius plus lag run; preset "
                 "auv takes R alone, w_o makes up for it)")
+        b_why = (f"{c['balance_floor_sidesteps']:g} x (sidestep {feas.sidestep_offset:g} m "
+                 f"+ h) = {balance:.2f} m, above {c['balance_fraction']:g} x (R + L) = "
+                 f"{c['balance_fraction'] * (r + big_l):.2f} m (a return stands for a body "
+                 "the sensor did not see across)" if floored else
+                 f"{c['balance_fraction']:g} x (R + L) = {balance:.2f} m")
         put("w_o", (balance / react) ** 2,
-            f"(b / reaction_distance)^2, balance distance b = {c['balance_fraction']:g} x "
-            f"(R + L) = {balance:.2f} m (one coordinate's push equals the goal's pull)")
+            f"(b / reaction_distance)^2, balance distance b = {b_why} (one coordinate's "
+            "push equals the goal's pull)")
     put("w_d", 1.0, "the unit of the weights (w_o is in units of w_d)")
     # lengths of the field
     put("influence_distance", f["influence_distance"] * max(s, d_w),
@@ -258,6 +317,13 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
     if spot:
         put("path_halfwidth", f["path_halfwidth"] * s,
             f"turns on the spot: the paper's {f['path_halfwidth']:g} x S")
+    elif floored and f["path_halfwidth"] * s > c["path_fraction"] * d_w:
+        put("path_halfwidth", f["path_halfwidth"] * s,
+            f"agile (its balance distance is the sidestep floor, its turn is tighter than "
+            f"the body a return stands for): the paper's {f['path_halfwidth']:g} x S, as a "
+            f"vehicle that turns on the spot, not {c['path_fraction']:g} x D_w = "
+            f"{c['path_fraction'] * d_w:.2f} m (an obstacle it steps aside from stays "
+            "counted)")
     else:
         put("path_halfwidth", c["path_fraction"] * d_w,
             f"{c['path_fraction']:g} x D_w = {c['path_fraction']:g} x {d_w:.2f} m: an obstacle "
@@ -272,6 +338,13 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
         put("forget_distance", forget,
             f"reachable descent: {c['reach_forget_ranges']:g} x S = {forget:.2f} m (fitted "
             "on training worlds; the paths look ahead, the sensor sees what is there)")
+        cap = view_capacity(sensor, merge)
+        if cap is not None and cap > ControllerConfig().capacity:
+            put("capacity", cap,
+                f"reachable descent: {len(sensor.beams_deg)} beams x (max(1, (S g / merge)^2)"
+                f" + 1) = {cap}: a surface across the whole view at the range, its returns "
+                f"S g = {s * level_spacing(sensor):.2f} m apart, merged {merge:.2f} m apart, "
+                "plus one scan (a full memory of pinned points drops what is seen next)")
     else:
         put("merge_distance", 2.0 * h, f"the hull's diameter 2h = {2 * h:.2f} m: the "
                                        "vehicle cannot pass between two points closer")
@@ -279,11 +352,25 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
             f"max(D_w = {d_w:.2f} m, {f['forget_distance']:g} x S): a passed obstacle "
             "farther behind is seen again in time if the vehicle turns back")
     put("pin_radius", s, "the sensor range: what it sees is kept during an escape")
+    if not reachable and not spot and sensor.kind == "beams" and sensor.beams_deg:
+        n_beams = len(sensor.beams_deg)
+        span = vals["influence_distance"] + vals["forget_distance"]
+        cap = min(max(math.ceil(n_beams * span / vals["merge_distance"]), 64), 4096)
+        put("capacity", cap,
+            f"a beam sonar's returns lie along the tracks its {n_beams} beams sweep: "
+            f"{n_beams} x (influence + forget = {span:.1f} m) / merge_distance = {cap} "
+            "coordinates can push or wait to be forgotten, and all are kept (64, the "
+            "default, fills along a wall, and a full memory drops what is nearer)")
     if sensor.false_rate > 0.0:
-        put("confirm_hits", 2,
-            f"the sensor returns false echoes ({sensor.false_rate:.2%} of rays a scan): a "
-            "stored coordinate pushes once seen twice (a false echo is not seen again at "
-            "the same place; a real obstacle costs one scan more)")
+        per_scan = sensor.false_rate * sensor.ray_count
+        hits = min(2 + math.floor(per_scan / c["confirm_false_echoes"]), 16)
+        put("confirm_hits", hits,
+            f"the sensor returns false echoes ({sensor.false_rate:.2%} of rays a scan, "
+            f"{per_scan:.2g} a scan over {sensor.ray_count} rays): a stored coordinate "
+            f"pushes once seen {hits} times (2, plus one per "
+            f"{c['confirm_false_echoes']:g} false echoes a scan: a false echo is seldom "
+            "seen again at the same place, but where a scan returns many, some fall "
+            f"together by chance; a real obstacle costs up to {hits - 1} scan(s) more)")
     # deadlock and escape
     quarter = math.inf if spot else 0.5 * math.pi * r / v
     turn_time = 0.0 if spot else quarter + lag
@@ -346,6 +433,18 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
     scan = _dense_scan(vehicle, sensor)
     if scan is not None:
         _scan_rule(put, vehicle, d_w, c, scan)
+    spread = min(c["merge_noise_stds"] * sensor.noise_std, c["merge_noise_hulls"] * h)
+    # a noisy range: merge one surface's scatter (not under the scan rule, whose weight
+    # counts the coordinates merge_distance apart on a hull's width; untrained there)
+    if scan is None and spread > vals["merge_distance"]:
+        put("merge_distance", spread,
+            f"min({c['merge_noise_stds']:g} x the range noise's standard deviation "
+            f"{sensor.noise_std:g} m, {c['merge_noise_hulls']:g} x h) = {spread:.2f} m, "
+            "more than the "
+            f"{vals['merge_distance']:.2f} m of the noise-free rule: the returns of one "
+            "surface, scattered that much along the rays, merge into one coordinate, "
+            "which averages them, instead of standing for phantom surfaces nearer and "
+            "farther")
     values = {k: _clean(vals[k]) for k in _ORDER if k in vals}
     reasons = {k: why[k] for k in values}
     try:

@@ -68,6 +68,7 @@ class Escape:
         self._t0 = 0.0
         self._side: np.ndarray | None = None
         self._limit = 0.0
+        self._memory: ObstacleMemory | None = None
 
     @property
     def mode(self) -> str:
@@ -95,6 +96,7 @@ class Escape:
             self._limit = p.escape_distance * p.escape_growth ** (self._streak - 1)
         except OverflowError:  # a long streak of escapes: no distance ends this one
             self._limit = math.inf
+        self._memory = memory
         memory.pin_near(x, p.pin_radius)
         if p.virtual_obstacle_gain > 0:
             memory.pin_point(x, t, p.virtual_obstacle_gain)
@@ -113,6 +115,9 @@ class Escape:
                 or t - self._t0 >= p.escape_duration):
             self.active = False
             self.monitor.reset()
+            if self._memory is not None:  # what was pinned for the escape competes again
+                self._memory.unpin_seen()
+                self._memory = None
             return v
         return escape_direction(v, self._side, p.escape_bias, p.escape_scale,
                                 attract, p.escape_goal_factor)

@@ -44,7 +44,8 @@ from dataclasses import dataclass
 from apfnav.control.profiles import LEVEL_TOLERANCE_DEG, SensorProfile, VehicleProfile
 from apfnav.errors import ConfigError
 
-__all__ = ["Feasibility", "climb_distance", "feasibility", "sidestep_distance"]
+__all__ = ["Feasibility", "climb_distance", "feasibility", "sidestep_distance",
+           "view_capacity"]
 
 DEFAULT_SIDESTEP = 4.0
 """Lateral offset of the default sidestep figure, m (an obstacle edge 4 m into the track:
@@ -135,6 +136,26 @@ def level_spacing(sensor: SensorProfile) -> float:
                    if abs(e) <= LEVEL_TOLERANCE_DEG)
     gaps = [b - a for a, b in zip(level, level[1:], strict=False) if b - a > 1e-12]
     return max(gaps, default=0.0)
+
+
+def view_capacity(sensor: SensorProfile, merge_distance: float) -> int | None:
+    """Stored coordinates a beam sonar's view of one surface needs, merged
+    ``merge_distance`` m apart: ``n (max(1, (S g / merge)^2) + 1)``, ``n`` the beams,
+    ``S`` the range, ``g`` :func:`level_spacing` (rad).
+
+    At the range, neighbouring beams' returns lie ``S g`` apart: a surface across the
+    whole view (a wall, a seabed) fills ``max(1, (S g / merge)^2)`` merged coordinates per
+    beam as the vehicle closes on it (the returns sweep the gaps), and one scan more must
+    fit beside them (an escape pins what is stored within the range; the next scan must
+    still be stored). None for a sensor that is not a beam sonar or has fewer than two
+    level beams (no spacing to go by)."""
+    merge = _length("merge_distance", merge_distance)
+    gap = level_spacing(sensor)
+    if sensor.kind != "beams" or gap <= 0.0 or merge <= 0.0:
+        return None
+    n = len(sensor.beams_deg)
+    per_beam = max(1.0, (sensor.range * gap / merge) ** 2)
+    return math.ceil(n * (per_beam + 1.0) - 1e-9)
 
 
 @dataclass(frozen=True)

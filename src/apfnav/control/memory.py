@@ -22,7 +22,9 @@ array ``(M, D)``. Each control step:
    already avoided, and is removed.
 
 Pinning (:meth:`ObstacleMemory.pin_near`) keeps the approaching obstacle stored during a
-deadlock escape (paper Figure 3). Everything is deterministic and array-backed: one record
+deadlock escape (paper Figure 3); when the escape ends the seen entries are unpinned
+(:meth:`ObstacleMemory.unpin_seen`), the virtual obstacle at the deadlock point stays.
+Everything is deterministic and array-backed: one record
 matrix ``(capacity, D + 5)`` holds, per row, the coordinate, the merge count, the time last
 seen, the pinned flag, the weight gain and the virtual flag (an entry stored by
 :meth:`ObstacleMemory.pin_point`, not seen by the sensor), so a compaction is a single
@@ -313,6 +315,16 @@ class ObstacleMemory:
             rel = self._rec[:n, : self.dimension] - position
             near = np.einsum("md,md->m", rel, rel) <= radius * radius
             self._rec[:n, self._P][near] = 1.0
+        return int((self._rec[:n, self._P] > 0.5).sum())
+
+    def unpin_seen(self) -> int:
+        """Unpin the entries the sensor saw (virtual ones stay pinned), as an escape ends:
+        they compete for capacity and are forgotten as any other again, so a full memory
+        cannot refuse what the sensor sees next. Returns how many stay pinned."""
+        n = self._n
+        if n:
+            seen = self._rec[:n, self._V] < 0.5
+            self._rec[:n, self._P][seen] = 0.0
         return int((self._rec[:n, self._P] > 0.5).sum())
 
     def pin_point(self, point: np.ndarray, t: float, gain: float = 1.0) -> None:

@@ -282,6 +282,8 @@ def fls_beams_deg(fan_width_deg: float = FLS_FAN_WIDTH_DEG,
 _KINDS = ("beams", "omni", "lidar")
 LIDAR_RAYS = 720
 """Rays of a lidar profile that does not say (the simulator's LidarSensor default)."""
+OMNI_RAYS = 64
+"""Rays of an all-round profile that does not say (the simulator's OmniSensor default)."""
 MAX_RAYS = 100_000
 """Most rays of a lidar profile."""
 LEVEL_TOLERANCE_DEG = 1.0
@@ -310,6 +312,9 @@ class SensorProfile:
         false_rate: probability per ray and scan of a spurious return (a fish, bubbles,
             the sea surface), in [0, 1] (default 0): the design confirms stored
             coordinates when it is above 0.
+        noise_std: standard deviation of the measured range, m, in [0, 100000] (default
+            0): the design merges the scatter of one surface's returns into one stored
+            coordinate.
 
     Examples::
 
@@ -327,6 +332,7 @@ class SensorProfile:
     fov_deg: float | None = None
     rays: int | None = None
     false_rate: float = 0.0
+    noise_std: float = 0.0
 
     def __post_init__(self) -> None:
         o = "SensorProfile"
@@ -375,6 +381,7 @@ class SensorProfile:
         elif self.rays is not None:
             raise ConfigError(f"{o}.rays: only kind='lidar' takes a ray count, not {kind!r}")
         set_(self, "false_rate", _number(o, "false_rate", self.false_rate, 0.0, 1.0, ""))
+        set_(self, "noise_std", _number(o, "noise_std", self.noise_std, 0.0, MAX_RANGE, "m"))
 
     # ------------------------------------------------------------------ presets
     @classmethod
@@ -418,6 +425,18 @@ class SensorProfile:
         if self.kind == "lidar":
             return math.radians(0.5 * self.fov_deg)
         return max(abs(a) for a in self.azimuths)
+
+    @property
+    def ray_count(self) -> int:
+        """Rays a scan casts: one per beam of a beam sonar, the lidar's rays,
+        :data:`OMNI_RAYS` for an all-round sensor (its profile has no ray count). With
+        :attr:`false_rate` it gives the false echoes a scan returns
+        (``ray_count * false_rate``)."""
+        if self.kind == "beams":
+            return len(self.beams_deg)
+        if self.kind == "lidar":
+            return int(self.rays)
+        return OMNI_RAYS
 
     @property
     def angular_step(self) -> float | None:
