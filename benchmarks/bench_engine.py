@@ -15,8 +15,9 @@ machine load; compare them only within one run: a shared machine drifts 2-3x):
   the same worlds, as a prefix of each generator block) with the time of the whole
   suite (10,002 runs) extrapolated from it (target < 10 min on 2 workers); the
   outcomes of the two backends are compared run by run;
-- the extra start-up of a single ``apfnav run deadlock-2d`` with the compiled code cached
-  on disk (median wall time of the process, compiled minus numpy; target <= 0.3 s).
+- the extra start-up of a single ``apfnav run deadlock-2d`` and ``apfnav run vertical-3d``
+  (``--json``: no figures) with the compiled code cached on disk (median wall time of the
+  process, compiled minus numpy; target <= 0.3 s).
 
 ``--quick``: 30 runs of forest-3d-beams and 15 of scale-3d, 3 repeats (a few minutes on
 a loaded machine).
@@ -98,15 +99,17 @@ def _outcomes(db: Path) -> dict[tuple, str]:
     return {r[:3]: r[3] for r in rows}
 
 
-def _startup(repeat: int) -> dict[bool, list[float]]:
+def _startup(repeat: int, scenario: str = "deadlock-2d") -> dict[bool, list[float]]:
+    """Wall times (s) of ``apfnav run <scenario> --json`` processes (no figures), compiled
+    (True) and numpy (False), alternated, after one run of each fills the disk caches."""
     out: dict[bool, list[float]] = {False: [], True: []}
     for jit in (True, False):  # fill the disk cache first
-        subprocess.run(["apfnav", "run", "deadlock-2d", "--json"], env=_env(jit), check=True,
+        subprocess.run(["apfnav", "run", scenario, "--json"], env=_env(jit), check=True,
                        capture_output=True)
     for _ in range(repeat):
         for jit in (False, True):
             t0 = time.perf_counter()
-            subprocess.run(["apfnav", "run", "deadlock-2d", "--json"], env=_env(jit),
+            subprocess.run(["apfnav", "run", scenario, "--json"], env=_env(jit),
                            check=True, capture_output=True)
             out[jit].append(time.perf_counter() - t0)
     return out
@@ -163,10 +166,11 @@ def main() -> None:
                     _row("scale-3d, 10,002 runs (extrapolated)", per[False] * 10002 / 60,
                          per[True] * 10002 / 60, "min", "< 10 min (2 workers)", ".1f")
                 print(f"{'':<44} same outcome in {same} of {n} runs")
-    s = _startup(repeat)
-    num, fast = statistics.median(s[False]), statistics.median(s[True])
-    print(f"{'apfnav run deadlock-2d, warm cache':<44} {num:>10.2f} {fast:>10.2f} "
-          f"{'+' + format(fast - num, '.2f') + ' s':>8}  {'s':<12} <= +0.3 s")
+    for scenario in ("deadlock-2d", "vertical-3d"):
+        s = _startup(repeat, scenario)
+        num, fast = statistics.median(s[False]), statistics.median(s[True])
+        print(f"{'apfnav run ' + scenario + ', warm cache':<44} {num:>10.2f} {fast:>10.2f} "
+              f"{format(fast - num, '+.2f') + ' s':>8}  {'s':<12} <= +0.3 s")
 
 
 if __name__ == "__main__":

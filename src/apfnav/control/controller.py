@@ -88,10 +88,11 @@ class AvoidanceController(ControllerBase):
                 f"influence_distance: must exceed body_radius ({p.body_radius:g} m) with "
                 f"repulsion_law 'clearance', got {p.influence_distance:g}"
             )
-        self.memory = ObstacleMemory(
-            self.dimension, p.capacity, p.merge_distance, p.forget_distance,
-            relevance=p.memory_relevance,
-        )
+        with jit.deferred_warm_up():  # the kernels the step calls are warmed below
+            self.memory = ObstacleMemory(
+                self.dimension, p.capacity, p.merge_distance, p.forget_distance,
+                relevance=p.memory_relevance,
+            )
         weights = WeightKernel(
             base=p.w_o * p.reaction_distance**2, behind_factor=p.behind_factor,
             influence=p.influence_distance, path_halfwidth=p.path_halfwidth,
@@ -106,6 +107,8 @@ class AvoidanceController(ControllerBase):
             p.body_radius + p.speed_margin, p.body_radius, p.min_speed,
         ) if p.speed_clearance > 0.0 else None
         self._fast = self._fast_parts()
+        if self._fast is None and self.memory.uses_jit:  # the stage-by-stage kernels
+            jit.warm_up(("merge", "field_pass", "insert_full", "closest_approach"))
         self.reset()
 
     def _fast_parts(self) -> tuple | None:
@@ -134,6 +137,7 @@ class AvoidanceController(ControllerBase):
         vectors = tuple(out[h + i * D: h + (i + 1) * D] for i in range(6))
         flags = np.zeros(memory.capacity + 64, dtype=np.bool_)
         work = np.zeros((flags.shape[0], D))
+        jit.warm_up(("track",))  # loaded now (from numba's disk cache), not in a step
         return (memory, self.obstacles, self.descent, jit.track_kernel(), params, out,
                 out[:3], vectors, flags, work)
 

@@ -39,11 +39,15 @@ columns of its product unfused).
 
 The kernels are used when numba imports and the environment variable ``APFNAV_JIT`` is not
 ``0``; :func:`enabled` tells, :func:`set_enabled` overrides (for controllers and memories
-constructed afterwards: each fixes its choice when constructed). They are compiled by the
-first controller or memory constructed in a process that uses them (about 3-4 s the first
-time, about 0.5 s once numba has cached them on disk; :func:`warm_up` does it explicitly),
-for the float64 arrays the controller passes, so no control step pays for it (the
+constructed afterwards: each fixes its choice when constructed). Each kernel is compiled,
+or loaded from numba's disk cache, by the first object constructed that calls it (15-25 s
+the first time after install, 5-40 ms a kernel from the cache): a controller on the
+one-call step loads :func:`track_kernel` only, a stage-by-stage controller the four stage
+kernels, a memory built alone all five (:func:`warm_up` does it explicitly), for the float64 arrays
+the controller passes (one signature each), so no control step pays for it (the
 controller converts its inputs to the one compiled signature of :func:`track_kernel`).
+Cache loads skip numba's registry refresh (:func:`lean_cache_loads`, about 0.3 s a
+process), which only a compilation needs.
 :func:`apfnav.control.field.gradient` imports numba (and compiles or loads its kernel) at
 its first one-point call when the kernels are enabled. numba is never imported otherwise.
 """
@@ -58,7 +62,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["enabled", "set_enabled", "warm_up", "merge", "insert_full", "field_pass",
+__all__ = ["enabled", "set_enabled", "warm_up", "deferred_warm_up", "lean_cache_loads",
+           "KERNELS", "merge", "insert_full", "field_pass",
            "closest_approach", "track_kernel", "dot_mode", "FIELD_PARAMS", "TRACK_PARAMS",
            "TRACK_OUT"]
 
@@ -93,8 +98,53 @@ def enabled() -> bool:
                 warnings.warn(f"apfnav.control.jit: numba does not import ({exc}); using numpy",
                               RuntimeWarning, stacklevel=2)
                 on = False
+        if on:
+            lean_cache_loads()
         _state["on"] = on
     return _state["on"]
+
+
+def lean_cache_loads() -> bool:
+    """Let numba load a kernel from its disk cache without first loading every one of its
+    own implementation registries (``target_context.refresh()``: about 0.3 s of imports,
+    which only a compilation needs; numba's compiler still refreshes before it compiles).
+    The loaded machine code is the same; only the runtime a cached kernel links against
+    (numba's NRT and its hash secrets) is initialised first. Any failure of the lean load
+    falls back to numba's own (refresh, then load). Installed once per process; returns
+    whether it is installed (False when numba's cache class is not the one expected, or
+    with the environment variable ``APFNAV_JIT_LEAN=0``)."""
+    if "lean" in _state:
+        return _state["lean"]
+    if os.environ.get("APFNAV_JIT_LEAN", "1").strip() == "0":
+        _state["lean"] = False
+        return False
+    ok = False
+    try:
+        from numba.core import caching
+        from numba.core.runtime import rtsys
+
+        cache_cls = caching.Cache
+        full = cache_cls.load_overload
+        if getattr(cache_cls, "_load_overload", None) is not None and not getattr(
+                full, "_apfnav_lean", False):
+
+            def load_overload(self: Any, sig: Any, target_context: Any) -> Any:
+                try:
+                    rtsys.initialize(target_context)
+                    import numba.cpython.hashing  # noqa: F401  (symbols a kernel may use)
+
+                    with self._guard_against_spurious_io_errors():
+                        return self._load_overload(sig, target_context)
+                except Exception:  # anything unexpected: numba's own way
+                    return full(self, sig, target_context)
+
+            load_overload._apfnav_lean = True  # type: ignore[attr-defined]
+            cache_cls.load_overload = load_overload
+        ok = True
+    except Exception:  # another numba layout: keep numba's own loading
+        ok = False
+    _state["lean"] = ok
+    return ok
 
 
 def set_enabled(on: bool | None) -> None:
@@ -112,6 +162,7 @@ def set_enabled(on: bool | None) -> None:
                 'apfnav.control.jit: numba is not installed (pip install ".[fast]" from the '
                 'apfnav checkout)'
             ) from exc
+        lean_cache_loads()
     _state["on"] = bool(on)
 
 
@@ -195,33 +246,71 @@ def _register_fma() -> None:
         return lambda a, b, c: llvm_fma(a, b, c)
 
 
-def warm_up() -> bool:
-    """Compile the kernels now (a no-op without numba); returns :func:`enabled`."""
+KERNELS = ("merge", "field_pass", "insert_full", "closest_approach", "track")
+"""The names :func:`warm_up` takes: the four stage kernels, then :func:`track_kernel`."""
+
+
+def warm_up(kernels: tuple[str, ...] | None = None) -> bool:
+    """Compile the kernels now, or load them from numba's disk cache (a no-op without
+    numba); returns :func:`enabled`.
+
+    Args:
+        kernels: names from :data:`KERNELS`; None: all of them, unless called inside
+            :func:`deferred_warm_up` (a controller being built, which then warms only the
+            kernels its step calls).
+    """
     if not enabled():
         return False
-    if _state.get("warm"):
+    if kernels is None:
+        if _state.get("defer", 0):
+            return True
+        kernels = KERNELS
+    bad = [k for k in kernels if k not in KERNELS]
+    if bad:
+        raise ValueError(f"kernels: expected names from {KERNELS}, got {bad}")
+    warm = _state.setdefault("warmed", set())
+    todo = [k for k in kernels if k not in warm]
+    if not todo:
         return True
-    for dim in (2, 3):
-        rec = np.zeros((2, dim + 5))
-        rec[:, dim] = 1.0
-        rec[:, dim + 3] = 1.0
-        merge(rec, 1, np.zeros((1, dim)), 1.0, 0.0, 16.0, np.zeros(1, dtype=np.bool_))
-        field_pass(rec, 1, np.ones(dim), np.ones(dim), np.ones(dim), np.ones(len(FIELD_PARAMS)),
-                   True, True, np.zeros(dim), np.zeros(2, dtype=np.bool_))
-        fixed = np.ones(dim)
-        fixed.flags.writeable = False  # a controller's destination is read-only
-        for dest in (np.ones(dim), fixed):
-            insert_full(rec.copy(), 1, rec[:1].copy(), np.zeros(dim), dest, True)
-        closest_approach(np.ones((2, dim)), 1, np.ones((dim, 2)), np.ones(2), np.ones(2),
-                         1.0, np.empty((2, 2)), np.empty((2, 1), dtype=np.bool_))
-        # the controller's types: a read-only destination, writable everything else
-        params = np.ones(len(TRACK_PARAMS))
-        rec[:, dim + 2] = 1.0
-        track_kernel()(rec.copy(), 1, np.ones((1, dim)), 0.0, np.zeros(dim), fixed, np.ones(dim),
-                       True, np.ones(dim), True, False, params, np.empty(len(TRACK_OUT) + 7 * dim),
-                       np.zeros(4, dtype=np.bool_), np.empty((4, dim)), np.empty(dim))
-    _state["warm"] = True
+    dim = 3  # every array argument has the same numba type in 2D and 3D
+    rec = np.zeros((2, dim + 5))
+    rec[:, dim] = 1.0
+    rec[:, dim + 3] = 1.0
+    fixed = np.ones(dim)
+    fixed.flags.writeable = False  # a controller's destination is read-only
+    for name in todo:
+        if name == "merge":
+            merge(rec, 1, np.zeros((1, dim)), 1.0, 0.0, 16.0, np.zeros(1, dtype=np.bool_))
+        elif name == "field_pass":
+            field_pass(rec, 1, np.ones(dim), np.ones(dim), np.ones(dim),
+                       np.ones(len(FIELD_PARAMS)), True, True, np.zeros(dim),
+                       np.zeros(2, dtype=np.bool_))
+        elif name == "insert_full":
+            insert_full(rec.copy(), 1, rec[:1].copy(), np.zeros(dim), fixed, True)
+        elif name == "closest_approach":
+            closest_approach(np.ones((2, dim)), 1, np.ones((dim, 2)), np.ones(2), np.ones(2),
+                             1.0, np.empty((2, 2)), np.empty((2, 1), dtype=np.bool_))
+        else:  # the controller's types: a read-only destination, writable everything else
+            r = rec.copy()
+            r[:, dim + 2] = 1.0
+            track_kernel()(r, 1, np.ones((1, dim)), 0.0, np.zeros(dim), fixed, np.ones(dim),
+                           True, np.ones(dim), True, False, np.ones(len(TRACK_PARAMS)),
+                           np.empty(len(TRACK_OUT) + 7 * dim), np.zeros(4, dtype=np.bool_),
+                           np.empty((4, dim)), np.empty(dim))
+        warm.add(name)
     return True
+
+
+class deferred_warm_up:  # noqa: N801  (used as a context manager, like a function)
+    """``with deferred_warm_up(): ...``: inside, ``warm_up()`` without names loads nothing
+    (a controller builds its memory, obstacle stage and descent in it, then warms only the
+    kernels its step calls: :func:`track_kernel` alone for the paper's logic)."""
+
+    def __enter__(self) -> None:
+        _state["defer"] = _state.get("defer", 0) + 1
+
+    def __exit__(self, *exc: object) -> None:
+        _state["defer"] -= 1
 
 
 def track_kernel() -> Any:
@@ -259,7 +348,12 @@ def insert_full(rec: np.ndarray, n: int, new: np.ndarray, position: np.ndarray,
     most relevant of the ``n + k`` rows in their order (the rule of
     :class:`~apfnav.control.memory.ObstacleMemory`: pinned first, then ahead of the vehicle relative
     to ``destination`` (if ``by_goal``), then nearer; exact ties keep the older row).
-    Returns the number of rows kept."""
+    Returns the number of rows kept. A read-only ``position`` or ``destination`` (a
+    controller's destination is) is copied first, so one compiled signature serves all."""
+    if not position.flags.writeable:
+        position = position.copy()
+    if not destination.flags.writeable:
+        destination = destination.copy()
     return _compiled()[2](rec, n, new, position, destination, by_goal)
 
 

@@ -107,9 +107,10 @@ def test_constants_go_through_the_design_and_lengths_scale_with_the_sensor():
     assert trial_overrides(sc, {"balance_fraction": 0.7}, only) == dict(
         design(vehicle, sensor, {"balance_fraction": 0.7}).values)
     ov = trial_overrides(sc, {"balance_fraction": 0.7, "path_halfwidth": 0.2, "w_o": 0.5},
-                         space, base={"capacity": 32})
+                         space, base={"virtual_obstacle_gain": 3.0})
     assert ov["path_halfwidth"] == pytest.approx(0.2 * sc.sensor.range)
-    assert ov["w_o"] == 0.5 and ov["capacity"] == 32
+    # a suite's key the design does not set survives; the trial's fields win
+    assert ov["w_o"] == 0.5 and ov["virtual_obstacle_gain"] == 3.0
     assert ov["near_goal_distance"] == design(vehicle, sensor).values["near_goal_distance"]
     ControllerConfig().with_overrides(**ov)  # a valid configuration
     with pytest.raises(ConfigError, match="balance_fraction"):
