@@ -146,11 +146,11 @@ def test_float32_inputs_give_the_float64_result():
 
 
 def test_uncompiled_fma_propagates_inf_and_nan_and_overflows_to_inf():
-    assert jit._fma(2.0, 3.0, 1.0) == 7.0
-    assert math.isnan(jit._fma(math.nan, 1.0, 0.0))
-    assert jit._fma(math.inf, 2.0, 1.0) == math.inf
-    assert jit._fma(1e200, 1e200, 0.0) == math.inf
-    assert jit._fma(0.1, 0.1, -0.01) == float(Fraction(0.1) ** 2 - Fraction(0.01))  # rounded once
+    assert jit.fma(2.0, 3.0, 1.0) == 7.0
+    assert math.isnan(jit.fma(math.nan, 1.0, 0.0))
+    assert jit.fma(math.inf, 2.0, 1.0) == math.inf
+    assert jit.fma(1e200, 1e200, 0.0) == math.inf
+    assert jit.fma(0.1, 0.1, -0.01) == float(Fraction(0.1) ** 2 - Fraction(0.01))  # rounded once
 
 
 def test_closest_approach_kernel_runs_uncompiled_alike():

@@ -510,7 +510,7 @@ def random_paths_case(rng, dim, bent):
 def blas_fuses(dim):
     """Whether this BLAS forms ``flat @ points.T`` (inner size ``dim``) by fused
     multiply-adds in coordinate order, as apfnav.control.jit.closest_approach does."""
-    from apfnav.control.jit import _fma
+    from apfnav.control.jit import fma as _fma
 
     rng = np.random.default_rng(9)
     a, b = rng.normal(size=(300, dim)) * 30.0, rng.normal(size=(40, dim)) * 30.0

@@ -65,7 +65,7 @@ import numpy as np
 __all__ = ["enabled", "set_enabled", "warm_up", "deferred_warm_up", "lean_cache_loads",
            "KERNELS", "merge", "insert_full", "field_pass",
            "closest_approach", "track_kernel", "dot_mode", "FIELD_PARAMS", "TRACK_PARAMS",
-           "TRACK_OUT"]
+           "TRACK_OUT", "fma", "register_fma"]
 
 FIELD_PARAMS = ("r2_min", "prio_slope", "prio_offset", "reach_slope", "path_scale",
                 "approach_distance", "approach_gain", "approach_cap", "forget2", "confirm")
@@ -172,7 +172,7 @@ def _compiled() -> tuple[Any, Any, Any, Any, Any]:
     if "kernels" not in _state:
         from numba import njit
 
-        _register_fma()
+        register_fma()
         kernels = tuple(
             njit(cache=True, nogil=True)(f)
             for f in (_merge_py, _field_pass_py, _insert_full_py, _closest_approach_py,
@@ -214,11 +214,11 @@ def _dot_chain(a: list[float], b: list[float], fused: bool) -> float:
     """``sum a_i b_i`` from 0.0 in coordinate order, fused or rounded (plain Python)."""
     s = 0.0
     for ai, bi in zip(a, b, strict=True):
-        s = _fma(ai, bi, s) if fused else s + ai * bi
+        s = fma(ai, bi, s) if fused else s + ai * bi
     return s
 
 
-def _fma(a: float, b: float, c: float) -> float:
+def fma(a: float, b: float, c: float) -> float:
     """``a * b + c`` rounded once (a fused multiply-add); compiled, the processor's (or
     libm's) ``fma``."""
     if hasattr(math, "fma"):  # Python >= 3.13
@@ -231,8 +231,12 @@ def _fma(a: float, b: float, c: float) -> float:
         return a * b + c
 
 
-def _register_fma() -> None:
-    """Give :func:`_fma` its numba implementation, LLVM's ``llvm.fma.f64``."""
+def register_fma() -> None:
+    """Give :func:`fma` its numba implementation, LLVM's ``llvm.fma.f64`` (once a
+    process; :mod:`apfnav.sim.jit_raycast` uses the same :func:`fma`)."""
+    if _state.get("fma"):
+        return
+    _state["fma"] = True
     from numba import types
     from numba.extending import intrinsic, overload
 
@@ -241,7 +245,7 @@ def _register_fma() -> None:
         sig = types.float64(types.float64, types.float64, types.float64)
         return sig, lambda context, builder, signature, args: builder.fma(*args)
 
-    @overload(_fma)
+    @overload(fma)
     def _fma_numba(a, b, c):
         return lambda a, b, c: llvm_fma(a, b, c)
 
@@ -550,9 +554,9 @@ def _closest_approach_py(flat, samples, points_t, p2, r2, contact2, closest2,
             near = 0
             n_nan = 0
             for m in range(M):
-                dot = _fma(a1, q1[m], a0 * q0[m])
+                dot = fma(a1, q1[m], a0 * q0[m])
                 if D == 3:
-                    dot = _fma(a2, q2[m], dot)
+                    dot = fma(a2, q2[m], dot)
                 v = (dot * -2.0 + p2_i) + r2[m]
                 cm = c[m]
                 c[m] = v if (v < cm or v != v) else cm  # NaN sticks, as in np.minimum
@@ -565,7 +569,7 @@ def _dot_py(a, b, fused):  # pragma: no cover - compiled
     """``numpy.dot`` of two float64 vectors as :func:`dot_mode` found it rounds."""
     s = 0.0
     for i in range(a.shape[0]):
-        s = _fma(a[i], b[i], s) if fused else s + a[i] * b[i]
+        s = fma(a[i], b[i], s) if fused else s + a[i] * b[i]
     return s
 
 

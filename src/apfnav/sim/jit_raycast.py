@@ -51,6 +51,9 @@ from typing import Any
 
 import numpy as np
 
+from apfnav.control.jit import fma as _fma  # one fused multiply-add for all kernels
+from apfnav.control.jit import register_fma as _register_fma
+
 __all__ = ["enabled", "set_enabled", "warm_up", "pack", "cast_world", "cast_obstacles",
            "cast_discs", "kernels", "Packed"]
 
@@ -340,36 +343,6 @@ def _compiled(name: str = "cast") -> Any:
         fn = _cast_py if name == "cast" else _cast_discs_py
         kernels[name] = njit(cache=True, nogil=True)(fn)
     return kernels[name]
-
-
-def _fma(a: float, b: float, c: float) -> float:
-    """``a * b + c`` rounded once; compiled, LLVM's ``llvm.fma.f64`` (uncompiled: exact
-    rational arithmetic)."""
-    if hasattr(math, "fma"):  # Python >= 3.13
-        return math.fma(a, b, c)
-    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
-        return a * b + c
-    from fractions import Fraction
-
-    try:
-        return float(Fraction(a) * Fraction(b) + Fraction(c))
-    except OverflowError:
-        return a * b + c
-
-
-def _register_fma() -> None:
-    """Give :func:`_fma` its numba implementation."""
-    from numba import types
-    from numba.extending import intrinsic, overload
-
-    @intrinsic
-    def llvm_fma(typingctx, a, b, c):
-        sig = types.float64(types.float64, types.float64, types.float64)
-        return sig, lambda context, builder, signature, args: builder.fma(*args)
-
-    @overload(_fma)
-    def _fma_numba(a, b, c):
-        return lambda a, b, c: llvm_fma(a, b, c)
 
 
 # -- the kernels, as plain Python (numba compiles them) -------------------------------------
