@@ -13,8 +13,8 @@ import apfnav  # noqa: E402
 from apfnav.envs import AvoidEnv, PotentialPolicy  # noqa: E402
 from apfnav.errors import ConfigError  # noqa: E402
 
-# 8 small 2D clutter worlds with range noise: with sensor seed 3 the potential controller
-# arrives in some, times out in some (dense clutter) and collides in one.
+# 12 small 2D clutter worlds with range noise: with sensor seed 3 the potential controller
+# arrives in some, times out in some (dense clutter) and collides in the last.
 NOISY = {"distance": 20.0, "density": 0.05, "noise_std": 0.3}
 SIM_SEED = 3
 
@@ -42,7 +42,7 @@ def _compare(env, policy, controller):
 
 
 def test_potential_policy_matches_simulate_world_for_world():
-    env = gymnasium.make("apfnav/Avoid-v0", generator="random_circles", seeds=range(8),
+    env = gymnasium.make("apfnav/Avoid-v0", generator="random_circles", seeds=range(12),
                          params=NOISY)
     outcomes = _compare(env.unwrapped, PotentialPolicy(env), "potential")
     assert set(outcomes) == {"arrived", "timeout", "collided"}, outcomes
