@@ -43,9 +43,9 @@ def as_time(t: object, last: float | None) -> float:
     return t
 
 
-def as_detections(value: ArrayLike | None, dimension: int) -> np.ndarray:
-    """``value`` as an (N, dimension) float array; rows with NaN or inf (a sensor's
-    no-return) are dropped, a wrong shape raises."""
+def _shaped_detections(value: ArrayLike | None, dimension: int) -> np.ndarray:
+    """``value`` as a float array of shape (N, dimension) (None or empty: (0, dimension));
+    a wrong shape raises."""
     if value is None:
         return np.empty((0, dimension))
     d = np.asarray(value, dtype=float)
@@ -53,6 +53,13 @@ def as_detections(value: ArrayLike | None, dimension: int) -> np.ndarray:
         return np.empty((0, dimension))
     if d.ndim != 2 or d.shape[1] != dimension:
         raise InputError(f"detections: expected shape (N, {dimension}), got {d.shape}")
+    return d
+
+
+def as_detections(value: ArrayLike | None, dimension: int) -> np.ndarray:
+    """``value`` as an (N, dimension) float array; rows with NaN or inf (a sensor's
+    no-return) are dropped, a wrong shape raises."""
+    d = _shaped_detections(value, dimension)
     if math.isfinite(np.add.reduce(d, axis=None)):  # one reduction; NaN/inf make it so
         return d
     return d[np.isfinite(d).all(axis=1)]
@@ -62,13 +69,7 @@ def as_detections_raw(value: ArrayLike | None, dimension: int) -> np.ndarray:
     """``value`` as an (N, dimension) C-contiguous, writable float64 array with the checks
     of :func:`as_detections` but its rows with NaN or inf kept (the compiled tracking step,
     :func:`apfnav.control.jit.track_kernel`, drops them itself)."""
-    if value is None:
-        return np.empty((0, dimension))
-    d = np.asarray(value, dtype=float)
-    if d.size == 0:
-        return np.empty((0, dimension))
-    if d.ndim != 2 or d.shape[1] != dimension:
-        raise InputError(f"detections: expected shape (N, {dimension}), got {d.shape}")
+    d = _shaped_detections(value, dimension)
     if not (d.flags.c_contiguous and d.flags.writeable):
         d = np.array(d, dtype=np.float64, order="C")
     return d
