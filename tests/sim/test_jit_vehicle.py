@@ -262,13 +262,12 @@ def test_numba_not_imported_when_switched_off():
 def test_simulate_with_and_without_advance_is_the_same_run(name, monkeypatch):
     """The run loop's block stepping (``advance`` between control steps) changes nothing:
     the same as a vehicle stepped one ``step`` at a time."""
-    from apfnav.sim.vehicles import auv, point
+    from apfnav.sim.vehicles import _common
 
     scn = load_scenario(name)
     fast = apfnav.simulate(scn, "potential", record_hits=False)
-    with monkeypatch.context() as m:
-        m.delattr(auv.AUV, "advance")
-        m.delattr(point.PointVehicle, "advance")
+    with monkeypatch.context() as m:  # every built-in vehicle has advance from the mixin
+        m.delattr(_common.CompiledAdvance, "advance")
         slow = apfnav.simulate(scn, "potential", record_hits=False)
     assert fast.outcome == slow.outcome and fast.metrics == slow.metrics
     for f in ("t", "position", "attitude", "speed", "actuators", "mode", "memory_size"):

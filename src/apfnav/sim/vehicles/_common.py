@@ -115,6 +115,28 @@ def as_dt(dt) -> float:
     return h
 
 
+class CompiledAdvance:
+    """:meth:`advance` for a vehicle with an optional compiled step (``self._jit``, None
+    without one): ``steps`` consecutive :meth:`step` calls, or one call of its
+    ``_advance_compiled``."""
+
+    _jit: object | None
+
+    def advance(self, direction, dt: float, speed: float | None = None,
+                steps: int = 1) -> list[VehicleState]:
+        """``steps`` consecutive :meth:`step` calls with the same arguments (one call of
+        the compiled kernel when the vehicle has one; the same states either way).
+        Returns the state after each step; the last is :attr:`state`."""
+        steps = as_steps(steps)
+        if self._jit is None:
+            return [self.step(direction, dt, speed) for _ in range(steps)]  # type: ignore[attr-defined]
+        return self._advance_compiled(direction, dt, speed, steps)
+
+    def _advance_compiled(self, direction, dt: float, speed: float | None,
+                          steps: int) -> list[VehicleState]:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+
 def as_steps(steps) -> int:
     """A step count >= 1 (``advance(steps=...)``) or InputError."""
     if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:

@@ -46,12 +46,12 @@ from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
 from apfnav.sim.vehicles._codegen import sum_source
 from apfnav.sim.vehicles._common import (
+    CompiledAdvance,
     as_angle,
     as_direction,
     as_dt,
     as_position,
     as_speed,
-    as_steps,
     make_state,
     wrap_angle,
 )
@@ -287,7 +287,7 @@ MIN_SUBSTEP = 1e-4
 """Shortest integration substep, s (a step of dt takes dt / max_substep substeps)."""
 
 
-class AUV:
+class AUV(CompiledAdvance):
     """REMUS 100 class torpedo AUV: 6-DOF dynamics, fins, propeller and an autopilot.
 
     Args:
@@ -515,14 +515,9 @@ class AUV:
         self._state = states[-1]
         return states
 
-    def advance(self, direction, dt: float, speed: float | None = None,
-                steps: int = 1) -> list[VehicleState]:
-        """``steps`` consecutive :meth:`step` calls with the same arguments (one call of
-        the compiled kernel when the vehicle has one; the same states either way).
-        Returns the state after each step; the last is :attr:`state`."""
-        steps = as_steps(steps)
-        if self._jit is None:
-            return [self.step(direction, dt, speed) for _ in range(steps)]
+    def _advance_compiled(self, direction, dt: float, speed: float | None,
+                          steps: int) -> list[VehicleState]:
+        """:meth:`advance` with the compiled kernel (``steps`` already checked)."""
         d = as_direction(direction, 3)
         h_total = as_dt(dt)
         u_cmd = as_speed(speed, self.speed, self._max_speed)

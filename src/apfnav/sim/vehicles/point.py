@@ -12,12 +12,12 @@ from apfnav.errors import ConfigError, InputError
 from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
 from apfnav.sim.vehicles._common import (
+    CompiledAdvance,
     as_angle,
     as_direction,
     as_dt,
     as_position,
     as_speed,
-    as_steps,
     make_state,
     wrap_angle,
 )
@@ -25,7 +25,7 @@ from apfnav.sim.vehicles._common import (
 __all__ = ["PointVehicle"]
 
 
-class PointVehicle:
+class PointVehicle(CompiledAdvance):
     """An ideal point robot in 2D or 3D: no dynamics, no delay.
 
     ``step(direction, dt, speed)`` moves it ``speed * dt`` exactly along ``direction``.
@@ -109,14 +109,9 @@ class PointVehicle:
         self._state = self._make_state()
         return self._state
 
-    def advance(self, direction, dt: float, speed: float | None = None,
-                steps: int = 1) -> list[VehicleState]:
-        """``steps`` consecutive :meth:`step` calls with the same arguments (one call of
-        the compiled kernel when the vehicle has one; the same states either way).
-        Returns the state after each step; the last is :attr:`state`."""
-        steps = as_steps(steps)
-        if self._jit is None:
-            return [self.step(direction, dt, speed) for _ in range(steps)]
+    def _advance_compiled(self, direction, dt: float, speed: float | None,
+                          steps: int) -> list[VehicleState]:
+        """:meth:`advance` with the compiled kernel (``steps`` already checked)."""
         d = as_direction(direction, self.dimension)
         h = as_dt(dt)
         return self._step_compiled(d, as_speed(speed, self.speed, math.inf), h, steps)

@@ -12,12 +12,12 @@ from apfnav.errors import InputError
 from apfnav.sim.checks import finite_number
 from apfnav.sim.state import VehicleState
 from apfnav.sim.vehicles._common import (
+    CompiledAdvance,
     as_angle,
     as_direction,
     as_dt,
     as_position,
     as_speed,
-    as_steps,
     make_state,
     wrap_angle,
 )
@@ -40,7 +40,7 @@ MAX_SUBSTEP = 1.0
 """Longest integration substep, s."""
 
 
-class Unicycle:
+class Unicycle(CompiledAdvance):
     """2D differential-drive robot with speed, turn-rate and acceleration limits.
 
     The commanded direction sets the heading setpoint ``atan2(d_y, d_x)``; with the heading
@@ -178,14 +178,9 @@ class Unicycle:
         self._state = self._make_state()
         return self._state
 
-    def advance(self, direction, dt: float, speed: float | None = None,
-                steps: int = 1) -> list[VehicleState]:
-        """``steps`` consecutive :meth:`step` calls with the same arguments (one call of
-        the compiled kernel when the vehicle has one; the same states either way).
-        Returns the state after each step; the last is :attr:`state`."""
-        steps = as_steps(steps)
-        if self._jit is None:
-            return [self.step(direction, dt, speed) for _ in range(steps)]
+    def _advance_compiled(self, direction, dt: float, speed: float | None,
+                          steps: int) -> list[VehicleState]:
+        """:meth:`advance` with the compiled kernel (``steps`` already checked)."""
         dx, dy = as_direction(direction, 2)
         h_total = as_dt(dt)
         v_cmd = as_speed(speed, self.speed, self.speed)
