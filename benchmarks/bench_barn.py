@@ -1,7 +1,7 @@
 """Benchmark: the cost of one BARN run and of its parts.
 
 Run: ``python benchmarks/bench_barn.py [--world 150] [--number N]``. Prints the best of 5
-``timeit`` repeats for: building the scenario, one LiDAR scan (720 rays against the
+``timeit`` repeats for: building the scenario and its world, one LiDAR scan (720 rays against the
 world's ~260 cylinders, sparse disc path and the general ray cast), one control step of
 the paper's logic and of the clutter extensions (memory and lookahead included), and the
 wall time of one whole run per controller. A 300-world run of one controller on 2
@@ -43,6 +43,8 @@ def main(argv: list[str] | None = None) -> int:
         barn_scenario(args.world)
 
     print(f"  scenario (uncached)     {1e3 * _best(build, 3):8.2f} ms")
+    # what every run pays once: its world (each batch run gets a new scenario object)
+    print(f"  world build             {1e3 * _best(sc.build_world, 10):8.2f} ms")
     world = sc.build_world()
     vehicle = make_vehicle(sc)
     vehicle.reset([-2.25, 5.0], yaw=np.pi / 2)

@@ -31,6 +31,10 @@ mode as a moving vehicle would:
   the vehicle holds still here, so the present turn, a few vector operations, is not
   measured).
 
+``--reach``: only ``reach65`` in 3D, with the branch and bound of
+``apfnav.control.descent.reachable.best_path`` (the default) and with every path scored
+(``path_costs`` and the numpy ``predicted_paths``, as before it), interleaved.
+
 Merge, forget, weights, gradient and the deadlock monitor run in all of them. The last
 column is the share of steps in ``track`` mode. Each row is measured with the numpy code
 and, when numba is installed (``pip install "apfnav[fast]"``), with the compiled kernels
@@ -40,6 +44,7 @@ of ``apfnav.control.jit``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import statistics
 import time
 
@@ -163,11 +168,57 @@ def targets_table() -> None:
     print()
 
 
+@contextlib.contextmanager
+def every_path_scored():
+    """The reachable descent as before its branch and bound (issue 14): every path
+    scored by ``path_costs`` and the numpy ``predicted_paths`` (the same choices)."""
+    from apfnav.control.descent import reachable
+
+    def score_all(paths, U, off, x, dest, norms=None, **kw):
+        cost = reachable.path_costs(paths, U, off, x, dest, **kw)
+        return int(np.argmin(cost)), cost, np.ones(len(cost), dtype=bool)
+
+    saved = reachable._branch_and_bound, reachable.jit_reachable.matches_numpy
+    reachable._branch_and_bound = score_all
+    reachable.jit_reachable.matches_numpy = lambda: False
+    try:
+        yield
+    finally:
+        reachable._branch_and_bound, reachable.jit_reachable.matches_numpy = saved
+
+
+def reach_table(repeat: int, rounds: int = 3) -> None:
+    """``reach65`` steps (the forward-looking-sonar set, 181 paths of 65 samples) with the
+    branch and bound of ``reachable.best_path`` and with every path scored, interleaved
+    (``rounds`` times; the median of the rounds' medians), numpy and compiled."""
+    jit.set_enabled(None)
+    backends = ["numpy", "jit"] if jit.enabled() else ["numpy"]
+    print(f"{'reach65 step, 3D':<18} {'backend':<7} {'memory':>6} {'all paths us':>13} "
+          f"{'pruned us':>10} {'gain':>6}")
+    for backend in backends:
+        jit.set_enabled(backend == "jit")
+        for size in (64, 512):
+            full, pruned = [], []
+            for _ in range(rounds):
+                with every_path_scored():
+                    full.append(bench(3, size, repeat, AvoidanceController, "reach65")[0])
+                pruned.append(bench(3, size, repeat, AvoidanceController, "reach65")[0])
+            a, b = statistics.median(full), statistics.median(pruned)
+            print(f"{'':<18} {backend:<7} {size:>6} {a:>13.1f} {b:>10.1f} {a / b:>5.1f}x")
+    jit.set_enabled(None)
+    print()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3000)
     ap.add_argument("--targets", action="store_true", help="only the targets table")
+    ap.add_argument("--reach", action="store_true",
+                    help="only the reachable descent's table (pruned and all paths scored)")
     args = ap.parse_args()
+    if args.reach:
+        reach_table(min(args.repeat, 400))
+        return
     targets_table()
     if args.targets:
         return

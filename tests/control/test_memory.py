@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from apfnav.control import jit
 from apfnav.control.memory import ObstacleMemory
 from apfnav.errors import ConfigError
 
@@ -154,6 +155,24 @@ def test_thinning_keeps_the_first_point_of_each_cube(k):
             seen.add(tuple(cell))
             expected.append(i)
     np.testing.assert_array_equal(m._first_per_cell(pts), expected)
+
+
+@pytest.mark.skipif(not jit.enabled(), reason="the compiled kernels are off")
+@pytest.mark.parametrize("dim", [2, 3])
+def test_compiled_thinning_is_the_numpy_thinning(dim):
+    """Above 32 points the kernels' thinning gives numpy's indices exactly, clustered or
+    spread, negative coordinates and points on cube faces included."""
+    rng = np.random.default_rng(dim)
+    on = ObstacleMemory(dim, 1000, merge_distance=0.11, forget_distance=50.0, use_jit=True)
+    off = ObstacleMemory(dim, 1000, merge_distance=0.11, forget_distance=50.0, use_jit=False)
+    for k in (33, 100, 720):
+        for scale in (0.05, 3.0, 40.0):
+            pts = rng.normal(size=(k, dim)) * scale
+            pts[::7] = np.round(pts[::7] / 0.11) * 0.11  # on the faces of the cubes
+            pts[1::5] = pts[::5][: pts[1::5].shape[0]]  # repeated points
+            got, ref = on._first_per_cell(pts), off._first_per_cell(pts)
+            assert got.dtype == ref.dtype and np.array_equal(got, ref), (k, scale)
+            assert 0 < got.shape[0] <= k
 
 
 def test_full_memory_drops_the_farther_of_two_entries_behind():

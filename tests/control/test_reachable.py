@@ -635,3 +635,228 @@ def test_closest_approach_propagates_nan_as_numpy_minima_do(compiled):
             assert np.isnan(closest2[3]).all() and not hit[3, 5] and hit.any()
         else:
             assert np.isnan(closest2[:, 2]).all() and not hit.any()
+
+
+# -- branch and bound (best_path): the same choice as argmin(path_costs) ------------------
+
+
+def bnb(args, kw, compiled, **extra):
+    """(index, bounds, scored) of reachable._branch_and_bound and path_costs' costs."""
+    full = dict(dict(field=None, heading=None, truncate=False), **kw)
+    got = reachable._branch_and_bound(*args, **full, compiled=compiled, **extra)
+    return got, path_costs(*args, **full, compiled=compiled)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("truncate", [False, True])
+@pytest.mark.parametrize("M", [1, 2, 9, 40, 213])
+@pytest.mark.parametrize("compiled", [False, True])
+def test_best_path_is_the_argmin_of_path_costs_and_bounds_never_exceed_them(
+        dim, truncate, M, compiled):
+    if compiled:
+        pytest.importorskip("numba")
+    for seed in range(4):
+        args, kw = random_costs_case(np.random.default_rng([seed, M, dim, 14]), dim, M,
+                                     seed % 2 == 1)
+        kw["truncate"] = truncate
+        for second in (True, False):
+            (i, bound, scored), cost = bnb(args, kw, compiled, second_bound=second)
+            assert i == int(np.argmin(cost))
+            assert (bound <= cost).all()  # the bound of each path, as computed
+            assert scored[i] and not (bound[~scored] <= cost[i]).any()
+        assert reachable.best_path(*args, **kw, compiled=compiled) == int(np.argmin(cost))
+
+
+def test_best_path_scores_few_paths_in_a_forest():
+    # a bound of -inf would score all 181 paths: the bounds must prune
+    rng = np.random.default_rng(5)
+    h, U, R, horizon, delay, S, bend = random_paths_case(rng, 3, False)
+    paths = predicted_paths(h, U, R, horizon, delay, S, bend)
+    x, goal = np.zeros(3), h * 300.0
+    trees = rng.uniform([10.0, -40.0, -10.0], [60.0, 40.0, 10.0], (60, 3))
+    kw = dict(COSTS, weight=40.0, inertia=6.0, vertical_cost=9.0, previous=h, field=h,
+              heading=h, truncate=True)
+    for compiled in (False, True):
+        if compiled and not reachable.jit.enabled():
+            continue
+        (i, bound, scored), cost = bnb((paths, U, trees, x, goal), kw, compiled)
+        assert i == int(np.argmin(cost))
+        assert 1 <= scored.sum() <= len(U) // 6
+
+
+def test_best_path_counts_the_vehicle_distance_of_a_path_in_contact_at_once():
+    # truncate: a path in contact at its first sample earns eq. 2 at the vehicle, nearer
+    # the destination (0.5 m behind) than any sample of any path (2 m apart); a bound
+    # taken over the samples alone would exceed that path's cost and prune the winner
+    U = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])  # the last: blocked
+    paths = np.arange(1, 21)[None, :, None] * 2.0 * U[:, None, :]  # straight, (4, 20, 2)
+    x, goal = np.zeros(2), np.array([0.0, -0.5])
+    points = np.array([[0.0, 2.0], [50.0, 50.0]])  # on the first sample of the last path
+    kw = dict(COSTS, goal_weight=1e4, weight=1e-6, barrier=0.0, clearance=0.0,
+              truncate=True)
+    for compiled in (False, True):
+        if compiled and not reachable.jit.enabled():
+            continue
+        (i, bound, scored), cost = bnb((paths, U, points, x, goal), kw, compiled)
+        assert i == int(np.argmin(cost)) == 3  # the contact path wins (no progress lost)
+        samples_only = -1e4 / np.sqrt(((paths[3] - goal) ** 2).sum(1).min())
+        assert cost[2] < samples_only  # ...which a bound over the samples would prune
+        assert bound[3] <= cost[3]
+
+
+def test_best_path_breaks_ties_as_argmin_does():
+    # equal costs (duplicated candidates, their bounds equal the costs): the first wins
+    h = np.array([1.0, 0.0])
+    U = candidate_directions(2, 12)
+    U = np.vstack([U[6:], U[1], U[:6], U[1], U[11]])  # U[1] twice; U[11] twice
+    paths = predicted_paths(h, U, 5.0, 20.0)
+    x, goal = np.zeros(2), np.array([0.0, 100.0])  # +y: U[3] best, U[1] and U[5] next
+    kw = dict(COSTS, weight=5.0)
+    for pts in (np.array([[0.0, 10.0], [0.0, 11.0]]), np.array([[30.0, 30.0]] * 2)):
+        (i, bound, scored), cost = bnb((paths, U, pts, x, goal), kw, False)
+        assert i == int(np.argmin(cost))
+    # an exact tie between a scored and an unscored path with the lower index
+    paths2 = np.stack([paths[0], paths[0]])
+    (i, _, scored), cost = bnb((paths2, U[:2], pts, x, goal), kw, False)
+    assert cost[0] == cost[1] and i == 0 and scored.all()
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_bound_equal_to_the_best_cost_is_scored(monkeypatch, compiled):
+    # two paths of the same samples in another order: the same cost (bit for bit), but
+    # the second's subsampled bound is lower (its samples nearest the points are not
+    # among every 8th), so it is scored first; the first path's bound equals the best
+    # cost found: it must be scored too, and win the tie (the first index, as argmin)
+    if compiled:
+        pytest.importorskip("numba")
+    monkeypatch.setattr(reachable, "FIRST_SCORED", 1)
+    monkeypatch.setattr(reachable, "BATCH_SCORED", 1)
+    line = np.column_stack([np.arange(1.0, 21.0), np.zeros(20)])
+    perm = np.arange(20)
+    perm[[0, 1, 2, 16]] = [1, 0, 16, 2]
+    paths = np.stack([line, line[perm]])
+    U = np.array([[1.0, 0.0], [1.0, 0.0]])
+    points = np.array([[1.0, 3.0], [17.0, 3.0]])  # nearest samples 0 and 16 of the first
+    kw = dict(COSTS, weight=50.0, clearance=4.0, barrier=10.0)
+    (i, bound, scored), cost = bnb((paths, U, points, np.zeros(2), np.array([10.0, -50.0])),
+                                   kw, compiled)
+    assert cost[0] == cost[1] and bound[1] < bound[0] <= cost[0]
+    if not compiled:  # (the compiled bound is lowered by its rounding margin)
+        assert bound[0] == cost[0]
+    assert i == 0 and scored.all()
+
+
+def test_best_path_falls_back_to_all_costs_without_its_premises():
+    args, kw = random_costs_case(np.random.default_rng(8), 3, 20, True)
+    kw["weight"] = kw["weight"] - 50.0  # negative weights: obstacle terms can lower costs
+    (i, bound, scored), cost = bnb(args, kw, False)
+    assert scored.all() and i == int(np.argmin(cost))
+    np.testing.assert_array_equal(bound, cost)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("bent", [False, True])
+def test_compiled_path_geometry_gives_the_bits_of_predicted_paths(dim, bent):
+    pytest.importorskip("numba")
+    from apfnav.control import jit_reachable
+
+    assert jit_reachable.matches_numpy()
+    for seed in range(3):
+        h, U, R, horizon, delay, S, bend = random_paths_case(
+            np.random.default_rng([seed, dim]), dim, bent)
+        want = predicted_paths(h, U, R, horizon, delay, S, bend)
+        h0, e2, theta, _, s, arc, lag0, lag = reachable._path_factors(
+            h, U, R, horizon, delay, S, bend)
+        offset = np.arange(dim) * 17.0 - 40.0
+        paths, goal2, p2 = jit_reachable.path_geometry(R, h0, e2, U, theta, s, arc, lag0,
+                                                       lag, offset)
+        np.testing.assert_array_equal(paths, want)
+        rel = want + offset
+        np.testing.assert_array_equal(goal2, np.einsum("ksd,ksd->ks", rel, rel))
+        flat = want.reshape(-1, dim)
+        np.testing.assert_array_equal(p2, np.einsum("nd,nd->n", flat, flat))
+
+
+def test_compiled_bound_terms_never_exceed_numpys_sums():
+    pytest.importorskip("numba")
+    from apfnav.control import jit_reachable
+
+    rng = np.random.default_rng(21)
+    for M in (2, 7, 64, 300):
+        (paths, U, points, x, goal), kw = random_costs_case(rng, 3, M, True)
+        K, S, D = paths.shape
+        flat = paths.reshape(K * S, D)
+        p2 = np.einsum("nd,nd->n", flat, flat)
+        r2 = np.einsum("md,md->m", points, points)
+        need = np.minimum(kw["clearance"], np.sqrt(r2))
+        for stride in (1, 8):
+            a, e = jit_reachable.bound_terms(flat, S, stride, np.ascontiguousarray(points.T),
+                                             p2, r2, kw["weight"], need, 0.5)
+            c2, _ = reachable._closest_approach(paths, points, r2, None, True)
+            closest = np.sqrt(np.maximum(c2, 0.0))
+            a_np = (kw["weight"] / np.maximum(closest - 0.5, 0.1)).sum(1)
+            short = np.maximum(need[None, :] - closest, 0.0)
+            e_np = np.einsum("km,km->k", short, short)
+            assert (a <= a_np).all() and (e <= e_np).all()
+            if stride == 1:  # every sample: the same terms, lowered by rounding only
+                np.testing.assert_allclose(a, a_np, rtol=1e-11)
+                np.testing.assert_allclose(e, e_np, rtol=1e-11, atol=1e-300)
+
+
+@pytest.mark.parametrize("jit_on", [False, True])
+def test_the_controller_chooses_the_argmin_of_path_costs(monkeypatch, jit_on):
+    # every scored step of a closed loop: the pruned choice is path_costs' argmin
+    if jit_on:
+        pytest.importorskip("numba")
+    from apfnav.control import jit
+
+    seen = []
+    real = reachable._branch_and_bound
+
+    def spy(paths, U, off, x, dest, **kw):
+        out = real(paths, U, off, x, dest, **kw)
+        kw.pop("norms")
+        if kw["compiled"] and jit.enabled():  # the compiled geometry: predicted_paths' bits
+            assert np.isfinite(paths).all()
+        cost = path_costs(paths, U, off, x, dest, **kw)
+        seen.append(out[0] == int(np.argmin(cost)))
+        return out
+
+    monkeypatch.setattr(reachable, "_branch_and_bound", spy)
+    jit.set_enabled(jit_on)
+    try:
+        simulate("horizontal-3d", "potential", record_hits=False,
+                 overrides={"descent": "reachable", "body_radius": 0.5,
+                            "reach_truncate": True, "reach_carry_turn": True})
+    finally:
+        jit.set_enabled(None)
+    assert len(seen) > 50 and all(seen)
+
+
+@pytest.mark.parametrize("truncate", [False, True])
+def test_compiled_scores_are_numpys_costs_within_their_stated_error(truncate):
+    pytest.importorskip("numba")
+    from apfnav.control import jit_reachable
+
+    rng = np.random.default_rng(22)
+    for M in (2, 9, 64, 300):
+        args, kw = random_costs_case(rng, 3, M, True)
+        paths, U, points, x, goal = args
+        K, S, D = paths.shape
+        want = path_costs(*args, **kw, truncate=truncate, compiled=True)
+        flat = paths.reshape(K * S, D)
+        rel = paths + (x - goal)
+        r2 = np.einsum("md,md->m", points, points)
+        meet = kw["body_radius"] + MAX_SPACING
+        extra = np.vstack(reachable._candidate_terms(U, kw["w_d"], kw["inertia"],
+                                                     kw["vertical_cost"], kw["previous"],
+                                                     kw["field"], kw["heading"]))
+        rows = np.arange(K)
+        cost, err = jit_reachable.score_rows(
+            flat, S, rows, np.ascontiguousarray(points.T), np.einsum("nd,nd->n", flat, flat),
+            r2, kw["weight"], np.minimum(kw["clearance"], np.sqrt(r2)), kw["body_radius"],
+            kw["barrier"] * kw["w_d"], meet * meet if truncate else None,
+            float(np.linalg.norm(x - goal)), np.einsum("ksd,ksd->ks", rel, rel),
+            kw["goal_weight"], kw["min_distance"], extra)
+        assert (np.abs(cost - want) <= err).all()
+        assert (err < 1e-9 * np.abs(want)).all()  # tight: near ties alone need numpy

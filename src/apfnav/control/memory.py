@@ -33,15 +33,74 @@ array operation.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from apfnav.control import jit
 from apfnav.errors import ConfigError
 
-__all__ = ["ObstacleMemory", "MAX_MERGE_COUNT"]
+__all__ = ["ObstacleMemory", "MAX_MERGE_COUNT", "warm_up_thinning"]
 
 MAX_MERGE_COUNT = 16
 """Cap on the mass of an entry in its running mean: a new hit always moves it by >= 1/17."""
+
+_THIN: dict[str, Any] = {}
+
+
+def _first_per_cell_py(points: np.ndarray, merge_distance: float
+                       ) -> np.ndarray:  # pragma: no cover - compiled
+    """:meth:`ObstacleMemory._first_per_cell` of (k, D) points, k >= 1, compiled: the same
+    cube indices (``floor(p / merge_distance)``), the same mixed-radix keys and the first
+    point of each key by a stable sort, as ``numpy.unique(..., return_index=True)``
+    finds them; sorted indices (int64)."""
+    k, D = points.shape
+    cells = np.empty((k, D), np.int64)
+    for i in range(k):
+        for d in range(D):
+            cells[i, d] = np.int64(np.floor(points[i, d] / merge_distance))
+    key = np.zeros(k, np.int64)
+    for d in range(D):
+        lo = cells[0, d]
+        hi = cells[0, d]
+        for i in range(k):
+            lo = min(lo, cells[i, d])
+            hi = max(hi, cells[i, d])
+        span = hi - lo + 1
+        for i in range(k):
+            key[i] = (cells[i, d] - lo) if d == 0 else key[i] * span + (cells[i, d] - lo)
+    order = np.argsort(key, kind="mergesort")
+    first = np.empty(k, np.int64)
+    m = 0
+    for j in range(k):
+        if j == 0 or key[order[j]] != key[order[j - 1]]:
+            first[m] = order[j]
+            m += 1
+    return np.sort(first[:m])
+
+
+def _thin_kernel() -> Any:
+    """The compiled :func:`_first_per_cell_py` (compiled, or loaded from numba's disk
+    cache, at the first call)."""
+    k = _THIN.get("kernel")
+    if k is None:
+        from numba import njit
+
+        k = njit(cache=True, nogil=True)(_first_per_cell_py)
+        k(np.zeros((2, 2)), 1.0)  # the one signature used (float64 C arrays, 2D and 3D)
+        _THIN["kernel"] = k
+    return k
+
+
+def warm_up_thinning() -> bool:
+    """Load the compiled thinning kernel of :meth:`ObstacleMemory.add` now (a memory built
+    alone does; a controller's lookahead descent and speed control, whose steps add to
+    the memory stage by stage, do when built; otherwise the first thinning of more than
+    32 detections loads it); False when the kernels are off."""
+    if not jit.enabled():
+        return False
+    _thin_kernel()
+    return True
 
 class ObstacleMemory:
     """Fixed-capacity, array-backed list of stored obstacle coordinates.
@@ -87,6 +146,8 @@ class ObstacleMemory:
         self._jit = jit.enabled() if use_jit is None else bool(use_jit)
         if self._jit:
             jit.warm_up()
+            if not jit._state.get("defer"):  # built alone, not inside a controller's set-up
+                _thin_kernel()
         self._rec = np.zeros((self.capacity, D + 5))
         self._C, self._T, self._P, self._G, self._V = D, D + 1, D + 2, D + 3, D + 4  # columns
         self._n = 0
@@ -237,6 +298,9 @@ class ObstacleMemory:
             for i, cell in enumerate(np.floor(points / self.merge_distance).tolist()):
                 first.setdefault(tuple(cell), i)
             return np.fromiter(first.values(), dtype=np.intp, count=len(first))
+        if (self._jit and points.dtype == np.float64 and points.flags.c_contiguous
+                and points.flags.writeable):  # the kernel's one compiled array type
+            return _thin_kernel()(points, self.merge_distance)
         cells = np.floor(points / self.merge_distance).astype(np.int64)
         cells -= cells.min(axis=0)
         span = cells.max(axis=0) + 1

@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from apfnav.control import freeway
 from apfnav.control.freeway import corridor_gap
+from apfnav.control.memory import warm_up_thinning
 
 __all__ = ["STOP_SPEED", "SWEEP", "SpeedControl"]
 
@@ -42,6 +44,10 @@ class SpeedControl:
         self.radius = radius
         self.body_radius = body_radius
         self.min_speed = min_speed
+        # the compiled kernels of the stages a step of this configuration runs (the
+        # free way, the memory's thinning), if on: loaded now, not in a step
+        freeway.warm_up()
+        warm_up_thinning()
 
     def __call__(self, solid: np.ndarray, direction: np.ndarray, heading: np.ndarray) -> float:
         """The speed fraction for the blocking offsets ``solid`` (M, D), the commanded unit

@@ -960,11 +960,29 @@ class Scenario(_Model):
         return self
 
     def _clearance_problems(self) -> list[Problem]:
-        """Start clearance >= vehicle.radius and goal outside, for every obstacle."""
-        out: list[Problem] = []
+        """Start clearance >= vehicle.radius and goal outside, for every obstacle.
+
+        First for the whole world at once (one grouped signed distance); only when that
+        finds a problem, or comes within rounding of one, obstacle by obstacle (which words
+        the messages)."""
         start = self.start_position
         goal = self.goal_position
         r = self.vehicle.radius
+        try:
+            built = [spec.build() for spec in self.obstacles]
+        except ConfigError:
+            built = None  # worded per obstacle below
+        if built is not None:
+            ds, dg = World(built, self.dimension).signed_distance(np.stack([start, goal]))
+            slack = 1e-9 * (1.0 + abs(r))  # a margin for the grouped kernels' rounding
+            if ds >= r + slack and dg > slack:
+                return []
+        return self._clearance_problems_each(start, goal, r)
+
+    def _clearance_problems_each(self, start: np.ndarray, goal: np.ndarray,
+                                 r: float) -> list[Problem]:
+        """:meth:`_clearance_problems`, obstacle by obstacle."""
+        out: list[Problem] = []
         for i, spec in enumerate(self.obstacles):
             try:
                 ob = spec.build()

@@ -28,6 +28,7 @@ reference and the fallback.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, fields
@@ -431,6 +432,8 @@ class _BallKernel:
 
     @staticmethod
     def stack(obs: Sequence[Any]):
+        if len(obs) == 1:  # one obstacle's own parameters: the same values, no copy
+            return obs[0]._center[None, :], np.array([obs[0].radius])
         return np.stack([o._center for o in obs]), np.array([o.radius for o in obs])
 
     @staticmethod
@@ -636,8 +639,17 @@ class Obstacle:
 
     def _finalise(self, pieces: list | None = None) -> None:
         object.__setattr__(self, "_piece_list", pieces)
-        object.__setattr__(self, "_sdf_params", self._sdf_kernel.stack([self]))
-        object.__setattr__(self, "_ray_params", self._ray_kernel.stack([self]))
+
+    # The numpy kernels' parameters of this obstacle alone: made on first use (a World
+    # stacks its obstacles itself, and the compiled casts read the pieces), so building
+    # an obstacle costs only its validation and its pieces.
+    @functools.cached_property
+    def _sdf_params(self) -> Any:
+        return self._sdf_kernel.stack([self])
+
+    @functools.cached_property
+    def _ray_params(self) -> Any:
+        return self._ray_kernel.stack([self])
 
     def __eq__(self, other: object) -> bool:
         if type(self) is not type(other):
@@ -1125,7 +1137,12 @@ class World:
                 )
         object.__setattr__(self, "obstacles", obs)
         object.__setattr__(self, "_sdf_groups", self._group(obs, "_sdf_kernel"))
-        object.__setattr__(self, "_ray_groups", self._group(obs, "_ray_kernel"))
+
+    @functools.cached_property
+    def _ray_groups(self) -> tuple:
+        """The numpy ray kernels' groups (:meth:`_group`), made on the first numpy cast
+        (the compiled casts read the packed arrays instead)."""
+        return self._group(self.obstacles, "_ray_kernel")
 
     @staticmethod
     def _group(obs: tuple[Obstacle, ...], attr: str) -> tuple:

@@ -188,6 +188,54 @@ def test_progress_bar_on_stderr(tiny_suite, tmp_path, capsys):
     assert "7/7" in err and "runs/s" in err and "eta" in err
 
 
+def _simulator_loaded() -> bool:
+    """Whether this process has the controller's compiled kernels loaded (or, with the
+    kernels off, the simulator imported: nothing more to load)."""
+    from apfnav.control import jit
+
+    return "kernels" in jit._state if jit.enabled() else "apfnav.sim.simulate" in sys.modules
+
+
+def test_a_batch_starts_its_warmed_up_pool_before_expanding_the_suite(tiny_suite, tmp_path,
+                                                                     monkeypatch):
+    """The pool's workers start (and load the simulator) while the parent expands the
+    suite; a batch with nothing left to run, or whose suite fails to expand, stops them."""
+    import multiprocessing
+
+    with ProcessExecutor(1, wait=False, warm_up=True) as ex:
+        [(_, loaded)] = list(ex.imap_unordered(operator.call, [_simulator_loaded]))
+    assert loaded
+    from apfnav.control import jit
+
+    if jit.enabled():
+        with ProcessExecutor(1) as ex:  # without warm_up a worker loads no kernel
+            [(_, loaded)] = list(ex.imap_unordered(operator.call, [_simulator_loaded]))
+        assert not loaded
+
+    def no_workers_left() -> bool:  # closed pools' workers exit by themselves, soon
+        deadline = time.monotonic() + 60.0
+        while multiprocessing.active_children() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        return not multiprocessing.active_children()
+
+    db = tmp_path / "r.sqlite"
+    assert run_batch(tiny_suite, db, workers=1, progress=False).completed == 7
+    assert no_workers_left()
+    again = run_batch(tiny_suite, db, workers=1, progress=False)
+    assert again.skipped == 7 and again.completed == 0
+    assert no_workers_left()  # the early pool was stopped
+
+    class Broken:
+        name = "broken"
+
+        def runs(self):
+            raise ValueError("no runs")
+
+    with pytest.raises(ValueError, match="no runs"):
+        run_batch(Broken(), tmp_path / "b.sqlite", workers=1, progress=False)
+    assert no_workers_left()
+
+
 def test_pool_workers_keep_blas_to_one_thread():
     """N workers x one BLAS thread per core oversubscribed the machine (the reachable
     descent's products ran 2x slower in a 2-worker batch)."""

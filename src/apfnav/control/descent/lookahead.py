@@ -22,10 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from apfnav.control import freeway
 from apfnav.control.config import ResolvedConfig
 from apfnav.control.descent.base import DescentBase, StepGeometry
 from apfnav.control.field import clamped_potential
 from apfnav.control.freeway import corridor_gap
+from apfnav.control.memory import warm_up_thinning
 from apfnav.errors import ConfigError
 
 __all__ = ["Lookahead"]
@@ -48,6 +50,10 @@ class Lookahead(DescentBase):
         self._radius = p.body_radius + p.speed_margin
         self._reach = p.influence_distance - p.body_radius
         self._free: np.ndarray | None = None
+        # the compiled kernels of the stages a step of this configuration runs (the
+        # free way, the memory's thinning), if on: loaded now, not in a step
+        freeway.warm_up()
+        warm_up_thinning()
 
     def reset(self) -> None:
         """Nothing kept between steps."""

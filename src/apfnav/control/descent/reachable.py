@@ -42,6 +42,19 @@ depend on how many rows it is given, as OpenBLAS's do not); with ``compiled`` (n
 multiply-adds: the bits of OpenBLAS's x86-64 products up to 195 coordinates (beyond, it
 rounds some columns unfused: relative differences near 1e-14). :func:`predicted_paths`
 gives the bits of the (K, S, D) formulas, taken one coordinate plane at a time.
+
+Only the cheapest path is commanded, so the controller scores by branch and bound
+(:func:`best_path`, issue 14): each path's cost without its obstacle terms (all >= 0), and
+with them at its closest approaches over every :data:`BOUND_STRIDE`-th sample, bound its
+cost from below; paths are scored in order of their bound until the next bound exceeds
+the best cost found. The choice is ``argmin(path_costs(...))``'s, bit for bit (the bounds
+are formed by the same operations on the same numbers, or lowered by more than any
+rounding); in the FLS set it scores about 6 of the 181 paths a step (the median: 4). With
+``compiled`` the paths, their distances to the destination and the second bound are
+formed by :mod:`apfnav.control.jit_reachable` (the same bits as the numpy code), and the
+scored paths' costs too, each within a stated error of numpy's (its sums run in another
+order): when more than one path may be the cheapest within those errors, numpy's costs of
+those paths decide.
 """
 
 from __future__ import annotations
@@ -50,7 +63,7 @@ import math
 
 import numpy as np
 
-from apfnav.control import jit
+from apfnav.control import jit, jit_reachable
 from apfnav.control.config import ResolvedConfig
 from apfnav.control.deadlock import perpendicular_basis
 from apfnav.control.descent.base import DescentBase, StepGeometry
@@ -59,7 +72,7 @@ from apfnav.control.motion import body_axis
 from apfnav.control.weights import WeightKernel
 
 __all__ = ["ELEVATIONS_DEG", "MAX_SPACING", "PATH_SAMPLES", "TIE_BREAK", "Reachable",
-           "candidate_directions", "path_costs", "path_samples",
+           "best_path", "candidate_directions", "path_costs", "path_samples",
            "predicted_paths"]
 
 ELEVATIONS_DEG = (-20.0, -10.0, 0.0, 10.0, 20.0)
@@ -116,6 +129,28 @@ def predicted_paths(heading: np.ndarray, directions: np.ndarray, radius: float,
     A candidate straight behind turns to the left of the heading (the first vector of
     :func:`apfnav.control.deadlock.perpendicular_basis`: horizontal, or +y for a vertical heading).
     """
+    f = _path_factors(heading, directions, radius, horizon, delay, samples, bend)
+    h, e2, theta, s_all, s, arc, lag0, lag = f
+    rest = np.maximum(s[None, :] - radius * theta[:, None], 0.0)  # (K, S) straight after
+    # the angle turned so far, min(s / radius, theta): sin and cos of the S + K values it
+    # takes, not of its K x S entries
+    on_arc = _on_arc(arc, theta)
+    along = _pick(on_arc, radius * np.sin(arc), radius * np.sin(theta))  # (K, S)
+    if lag0 is not None:  # the lag along the heading (summed as before bend existed)
+        along = lag0[None, :] + along
+    across = _pick(on_arc, radius * (1.0 - np.cos(arc)), radius * (1.0 - np.cos(theta)))
+    return _combine(along, across, rest, h, e2, directions, lag)
+
+
+def _path_factors(heading: np.ndarray, directions: np.ndarray, radius: float,
+                  horizon: float, delay: float, samples: int,
+                  bend: tuple[np.ndarray, float] | None) -> tuple:
+    """The (K,)- and (S,)-sized factors of :func:`predicted_paths` (its arguments):
+    ``(h, e2, theta, s_all, s, arc, lag0, lag)``: the heading the turn starts from (D,),
+    the unit in-plane turn directions (K, D), the turn angles (K,), rad, the samples' arc
+    lengths (S,), m, after the delay (S,), m, and ``s / radius`` (S,), rad; the straight
+    lag along the heading (S,), m (None on the present turn), and the lag on the present
+    turn, ((S,) length, (D,) vector) pairs (empty when straight)."""
     s_all = np.arange(1, samples + 1) * (horizon / samples)  # (S,) arc length
     straight = bend is None or bend[1] * delay < 1e-9  # the lag run: straight, or a turn
     h = heading  # the heading the turn to the candidate starts from
@@ -131,20 +166,13 @@ def predicted_paths(heading: np.ndarray, directions: np.ndarray, radius: float,
     if not turn.all():
         e2[~turn] = perpendicular_basis(h)[0]
     s = np.maximum(s_all - delay, 0.0)  # (S,) arc length after the delay
-    rest = np.maximum(s[None, :] - radius * theta[:, None], 0.0)  # (K, S) straight after
-    # the angle turned so far, min(s / radius, theta): sin and cos of the S + K values it
-    # takes, not of its K x S entries
     arc = s / radius
-    on_arc = _on_arc(arc, theta)
-    along = _pick(on_arc, radius * np.sin(arc), radius * np.sin(theta))  # (K, S)
-    if straight:  # the lag along the heading (summed as before bend existed: same bits)
-        along = np.minimum(s_all, delay)[None, :] + along
-    across = _pick(on_arc, radius * (1.0 - np.cos(arc)), radius * (1.0 - np.cos(theta)))
-    lag = ()
+    lag0 = np.minimum(s_all, delay) if straight else None
+    lag: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
     if not straight:  # the lag on the arc of the present turn
         a = k * np.minimum(s_all, delay)  # (S,) angle turned on it
         lag = ((np.sin(a) / k, heading), ((1.0 - np.cos(a)) / k, n))
-    return _combine(along, across, rest, h, e2, directions, lag)
+    return h, e2, theta, s_all, s, arc, lag0, lag
 
 
 def _on_arc(arc: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -330,18 +358,242 @@ def path_costs(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
         nearest[~np.isfinite(nearest)] = here
     cost = -goal_weight / np.maximum(nearest, min_distance)
     if points.shape[0]:
-        cost = cost + (np.asarray(weight) / np.maximum(closest - body_radius, 0.1)).sum(1)
         need = np.minimum(clearance, np.sqrt(r2))
-        short = np.maximum(need[None, :] - closest, 0.0)
-        cost = cost + (barrier * w_d) * np.einsum("km,km->k", short, short)
-    if previous is not None and inertia > 0.0:
-        cost = cost + (0.5 * inertia * w_d) * (1.0 - directions @ previous)
-    if D == 3 and vertical_cost > 0.0:
-        dz = directions[:, 2] - (0.0 if field is None else float(field[2]))
-        cost = cost + (vertical_cost * w_d) * np.abs(dz)
-    if heading is not None:
-        cost = cost + (TIE_BREAK * w_d) * np.arccos(np.clip(directions @ heading, -1.0, 1.0))
+        cost = _obstacle_terms(cost, closest, weight, body_radius, need, barrier * w_d)
+    for term in _candidate_terms(directions, w_d, inertia, vertical_cost, previous, field,
+                                 heading):
+        cost = cost + term
     return cost
+
+
+def _obstacle_terms(cost: np.ndarray, closest: np.ndarray, weight: float | np.ndarray,
+                    body_radius: float, need: np.ndarray, barrier_w: float) -> np.ndarray:
+    """``cost`` (n,) plus eq. 1 and the clearance barrier (``barrier_w`` = barrier x w_d)
+    at the closest approaches ``closest`` (n, M), m, to the coordinates, whose clearance
+    (lowered to their present distance) is ``need`` (M,), m. Each row's result depends on
+    that row alone (the reductions run along it)."""
+    cost = cost + (np.asarray(weight) / np.maximum(closest - body_radius, 0.1)).sum(1)
+    short = np.maximum(need[None, :] - closest, 0.0)
+    return cost + barrier_w * np.einsum("km,km->k", short, short)
+
+
+def _candidate_terms(directions: np.ndarray, w_d: float, inertia: float,
+                     vertical_cost: float, previous: np.ndarray | None,
+                     field: np.ndarray | None,
+                     heading: np.ndarray | None) -> list[np.ndarray]:
+    """The (K,) terms of :func:`path_costs` that depend on the candidate alone (inertia,
+    vertical, tie break; each >= 0), in the order they are added."""
+    terms = []
+    if previous is not None and inertia > 0.0:
+        terms.append((0.5 * inertia * w_d) * (1.0 - directions @ previous))
+    if directions.shape[1] == 3 and vertical_cost > 0.0:
+        dz = directions[:, 2] - (0.0 if field is None else float(field[2]))
+        terms.append((vertical_cost * w_d) * np.abs(dz))
+    if heading is not None:
+        terms.append((TIE_BREAK * w_d) * np.arccos(np.clip(directions @ heading, -1.0, 1.0)))
+    return terms
+
+
+
+def best_path(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
+              position: np.ndarray, destination: np.ndarray, *, goal_weight: float,
+              w_d: float, min_distance: float,
+              weight: float | np.ndarray, body_radius: float,
+              clearance: float | np.ndarray, barrier: float, inertia: float,
+              vertical_cost: float, previous: np.ndarray | None,
+              field: np.ndarray | None = None,
+              heading: np.ndarray | None = None,
+              truncate: bool = False, compiled: bool = False) -> int:
+    """``int(np.argmin(path_costs(...)))`` (the same arguments; the first of equal costs),
+    found by branch and bound: most paths are never scored against the coordinates.
+
+    Every obstacle term of :func:`path_costs` is >= 0, so the cost without them, at the
+    path's nearest approach to the destination over all its samples (with ``truncate``,
+    or the vehicle's own distance if nearer), is a lower bound of each cost; so is the
+    cost at the closest approaches over every :data:`BOUND_STRIDE`-th sample of the
+    path (a subset of the samples: the closest approach no nearer). Both are computed
+    with the same operations, on the same numbers, as the cost itself (rounding is
+    monotone): a bound never exceeds the cost as computed. Candidates are scored in
+    order of their bound until the next bound exceeds the best cost found (a bound equal
+    to it is scored: the first index wins a tie, as in ``argmin``). With ``compiled``,
+    the second bound's sums and the scored costs run in the kernels' order
+    (:mod:`apfnav.control.jit_reachable`): the bound is lowered by more than any rounding
+    of numpy's sums, the costs come with an error bound, and when more than one path may
+    be the cheapest within those errors numpy's costs of those paths decide. Works on
+    any (K, S, D) paths. Falls back to the whole :func:`path_costs` when a premise does
+    not hold (a negative weight or ``w_d``, non-finite input).
+    """
+    return _branch_and_bound(paths, directions, points, position, destination,
+                             goal_weight=goal_weight, w_d=w_d, min_distance=min_distance,
+                             weight=weight, body_radius=body_radius, clearance=clearance,
+                             barrier=barrier, inertia=inertia, vertical_cost=vertical_cost,
+                             previous=previous, field=field, heading=heading,
+                             truncate=truncate, compiled=compiled)[0]
+
+
+BOUND_STRIDE = 8
+"""Every this many samples of each path (and its last) give the closest approaches of
+:func:`best_path`'s second bound."""
+FIRST_SCORED = 4
+"""Candidates :func:`best_path` scores at once first (those of the lowest bounds)."""
+BATCH_SCORED = 8
+"""Most candidates :func:`best_path` scores at once afterwards."""
+
+
+def _branch_and_bound(paths: np.ndarray, directions: np.ndarray, points: np.ndarray,
+                      position: np.ndarray, destination: np.ndarray, *,
+                      goal_weight: float, w_d: float, min_distance: float,
+                      weight: float | np.ndarray, body_radius: float,
+                      clearance: float | np.ndarray, barrier: float, inertia: float,
+                      vertical_cost: float, previous: np.ndarray | None,
+                      field: np.ndarray | None, heading: np.ndarray | None,
+                      truncate: bool, compiled: bool, second_bound: bool = True,
+                      norms: tuple[np.ndarray, np.ndarray] | None = None,
+                      ) -> tuple[int, np.ndarray, np.ndarray]:
+    """:func:`best_path`: (index, (K,) lower bounds used, (K,) bool: scored exactly).
+    ``norms``: the (K, S) squared distances of the samples to the destination and their
+    (K S,) squared norms, m^2, as :func:`path_costs` forms them (``einsum``), if known;
+    ``second_bound``: False, the goal bound alone (tests)."""
+    K, S, D = paths.shape
+    M = points.shape[0]
+    w_arr = np.asarray(weight, dtype=float)
+    scored = np.ones(K, dtype=bool)
+    if norms is None:
+        rel = paths + (position - destination)  # as in path_costs
+        goal2 = np.einsum("ksd,ksd->ks", rel, rel)  # (K, S)
+    else:
+        goal2 = norms[0]
+    premises = (M > 0 and K > 1 and S > 0 and goal_weight >= 0.0 and min_distance > 0.0
+                and barrier >= 0.0 and w_d >= 0.0 and bool((w_arr >= 0.0).all())
+                and math.isfinite(goal2.max())  # no NaN or infinite sample
+                and np.isfinite(points).all()
+                and bool(np.isfinite(w_arr).all()) and math.isfinite(goal_weight)
+                and bool(np.isfinite(clearance).all()) and math.isfinite(body_radius))
+    if not premises:
+        cost = path_costs(paths, directions, points, position, destination,
+                          goal_weight=goal_weight, w_d=w_d, min_distance=min_distance,
+                          weight=weight, body_radius=body_radius, clearance=clearance,
+                          barrier=barrier, inertia=inertia, vertical_cost=vertical_cost,
+                          previous=previous, field=field, heading=heading,
+                          truncate=truncate, compiled=compiled)
+        return int(np.argmin(cost)), cost, scored
+    # as in path_costs: the coordinates' norms and clearances
+    r2 = np.einsum("md,md->m", points, points)
+    need = np.minimum(clearance, np.sqrt(r2))
+    meet = body_radius + MAX_SPACING
+    contact2 = meet * meet if truncate else None
+    here = float(np.sqrt((position - destination) @ (position - destination)))
+    extra = _candidate_terms(directions, w_d, inertia, vertical_cost, previous, field,
+                             heading)
+    barrier_w = barrier * w_d
+
+    def finish(cost: np.ndarray, rows: np.ndarray | slice) -> np.ndarray:
+        for term in extra:
+            cost = cost + term[rows]
+        return cost
+
+    # bound 1: the nearest approach to the destination over all samples, no obstacle
+    nearest = np.sqrt(goal2.min(axis=1))
+    if truncate:
+        nearest = np.minimum(nearest, here)
+    goal_lb = -goal_weight / np.maximum(nearest, min_distance)
+    bound = finish(goal_lb, slice(None))
+    flat = paths.reshape(K * S, D)
+    p2 = np.einsum("nd,nd->n", flat, flat) if norms is None else norms[1]
+    kernels = compiled and jit.enabled() and M > 1 and D in (2, 3)
+    if kernels:
+        points_t = np.ascontiguousarray(points.T, dtype=np.float64)
+        flat_c = np.ascontiguousarray(flat, dtype=np.float64)
+        w_m = (np.ascontiguousarray(w_arr) if w_arr.shape == (M,)
+               else np.full(M, float(w_arr)))
+        need_c = np.ascontiguousarray(need, dtype=np.float64)
+    if second_bound and kernels and S > 2 * BOUND_STRIDE:
+        # bound 2, compiled: its sums, in the kernel's order, lowered by more than any
+        # rounding of numpy's (the terms are path_costs' own, or smaller)
+        a, e = jit_reachable.bound_terms(flat_c, S, BOUND_STRIDE, points_t, p2, r2, w_m,
+                                         need_c, body_radius)
+        bound = finish((goal_lb + a) + barrier_w * e, slice(None))
+    elif second_bound and S > 2 * BOUND_STRIDE:
+        # bound 2: the closest approaches over a subset of the samples (no nearer)
+        sub = np.unique(np.r_[np.arange(0, S, BOUND_STRIDE), S - 1])
+        idx = (np.arange(K)[:, None] * S + sub[None, :]).ravel()
+        c2 = _closest_rows(flat[idx], p2[idx], sub.size, points, r2, None, False)[0]
+        bound = finish(_obstacle_terms(goal_lb, np.sqrt(np.maximum(c2, 0.0)), weight,
+                                       body_radius, need, barrier_w), slice(None))
+
+    def exact(rows: np.ndarray) -> np.ndarray:
+        """path_costs' costs of the paths ``rows`` (its operations on its numbers)."""
+        c2, hit = _closest_rows(paths[rows].reshape(-1, D), p2.reshape(K, S)[rows].ravel(),
+                                S, points, r2, contact2, compiled,
+                                points_t if kernels else None)
+        g2 = goal2[rows]
+        if hit is not None:
+            g2 = np.where(np.logical_or.accumulate(hit, axis=1), np.inf, g2)
+        near = np.sqrt(g2.min(axis=1))
+        if truncate:
+            near[~np.isfinite(near)] = here
+        c = _obstacle_terms(-goal_weight / np.maximum(near, min_distance),
+                            np.sqrt(np.maximum(c2, 0.0)), weight, body_radius, need,
+                            barrier_w)
+        return finish(c, rows)
+
+    order = np.argsort(bound, kind="stable")
+    scored[:] = False
+    cost = np.full(K, np.inf)
+    err = np.zeros(K)
+    extras = (np.vstack(extra) if extra else np.empty((0, K))) if kernels else None
+    best = np.inf  # the least cost found (compiled: plus its error bound)
+    i = 0
+    while i < K and bound[order[i]] <= best:
+        n = FIRST_SCORED if i == 0 else BATCH_SCORED
+        j = i + 1
+        while j < min(i + n, K) and bound[order[j]] <= best:
+            j += 1
+        rows = np.sort(order[i:j])
+        i = j
+        if kernels:  # the costs to within a stated error, one call
+            c, er = jit_reachable.score_rows(
+                flat_c, S, rows, points_t, p2, r2, w_m, need_c, body_radius, barrier_w,
+                contact2, here, goal2, goal_weight, min_distance, extras)
+            cost[rows], err[rows] = c, er
+            best = min(best, float((c + er).min()))
+        else:
+            cost[rows] = exact(rows)
+            best = float(cost.min())
+        scored[rows] = True
+    if kernels:
+        # the paths whose cost may be the least; more than one (a near tie): numpy's
+        # costs of those decide (their bits are path_costs')
+        near_best = np.flatnonzero(scored & (cost - err <= best))
+        if near_best.size == 1:
+            return int(near_best[0]), bound, scored
+        cost = np.full(K, np.inf)
+        cost[near_best] = exact(near_best)
+    return int(np.argmin(cost)), bound, scored
+
+
+def _closest_rows(flat: np.ndarray, p2: np.ndarray, S: int, points: np.ndarray,
+                  r2: np.ndarray, contact2: float | None, compiled: bool,
+                  points_t: np.ndarray | None = None,
+                  ) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`_closest_approach` of the paths whose ``S`` samples each are the rows of
+    ``flat`` (n S, D), with their ``|p|^2`` ``p2`` (n S,) taken from the whole set: each
+    squared distance is the number :func:`_closest_approach` forms for that sample.
+    ``points_t``: ``points.T`` as a C-contiguous float64 array, if formed already."""
+    D = flat.shape[1]
+    n = flat.shape[0] // S
+    closest2 = np.empty((n, points.shape[0]))
+    hit = None if contact2 is None else np.empty((n, S), dtype=bool)
+    if compiled and jit.enabled() and points.shape[0] > 1 and D in (2, 3):
+        if points_t is None:
+            points_t = np.ascontiguousarray(points.T, dtype=np.float64)
+        jit.closest_approach(
+            np.ascontiguousarray(flat, dtype=np.float64), S, points_t, p2, r2,
+            -np.inf if contact2 is None else contact2, closest2,
+            np.empty((n, S), dtype=bool) if hit is None else hit)
+    else:
+        _closest_approach_numpy(flat, S, points, p2, r2, contact2, closest2, hit)
+    return closest2, hit
 
 
 
@@ -352,11 +604,12 @@ class Reachable(DescentBase):
     The field, the memory, the weights and the deadlock detector run as for eq. 4; in
     track mode the commanded direction is then the candidate (or the field's own direction)
     whose predicted path, an arc of radius ``reaction_distance`` after ``reach_delay``
-    metres, costs least (:func:`path_costs`). Each stored coordinate within
-    ``reach_horizon + reach_clearance`` counts in eq. 1 with this step's weight; the sensed,
-    confirmed ones also in the clearance barrier. With no sensed, confirmed coordinate that
-    near, and throughout an escape (Figure 3's direction is commanded as it is), the
-    field's direction is commanded. It acts in :meth:`refine` only.
+    metres, costs least (:func:`path_costs`, found by :func:`best_path`). Each stored
+    coordinate within ``reach_horizon + reach_clearance`` counts in eq. 1 with this step's
+    weight; the sensed, confirmed ones also in the clearance barrier. With no sensed,
+    confirmed coordinate that near, and throughout an escape (Figure 3's direction is
+    commanded as it is), the field's direction is commanded. It acts in :meth:`refine`
+    only.
     """
 
     def __init__(self, p: ResolvedConfig, destination: np.ndarray, memory: ObstacleMemory,
@@ -416,17 +669,28 @@ class Reachable(DescentBase):
         U[-1] = d
         h = body_axis(state, last if last is not None else d)
         bend = self.bend(x, h) if p.reach_carry_turn else None
-        paths = predicted_paths(h, U, p.reaction_distance, p.reach_horizon, p.reach_delay,
-                                self._samples, bend)
-        cost = path_costs(
+        norms = None
+        if mem.uses_jit and jit.enabled() and jit_reachable.matches_numpy():
+            # the same bits as predicted_paths and path_costs' einsums, in one pass
+            h0, e2, theta, _, s_after, arc, lag0, lag = _path_factors(
+                h, U, p.reaction_distance, p.reach_horizon, p.reach_delay, self._samples,
+                bend)
+            paths, goal2, p2 = jit_reachable.path_geometry(
+                p.reaction_distance, h0, e2, U, theta, s_after, arc, lag0, lag,
+                x - self._destination)
+            norms = (goal2, p2)
+        else:
+            paths = predicted_paths(h, U, p.reaction_distance, p.reach_horizon,
+                                    p.reach_delay, self._samples, bend)
+        best = _branch_and_bound(
             paths, U, off, x, self._destination, goal_weight=w_d, w_d=p.w_d,
             min_distance=p.min_distance, weight=w,
             body_radius=p.body_radius, clearance=clearance, barrier=p.reach_barrier,
             inertia=p.reach_inertia, vertical_cost=p.reach_vertical_cost,
             previous=self.previous, field=d, heading=h, truncate=p.reach_truncate,
-            compiled=mem.uses_jit,
-        )
-        choice = U[int(np.argmin(cost))].copy()
+            compiled=mem.uses_jit, norms=norms,
+        )[0]
+        choice = U[best].copy()
         self.previous = choice
         return choice
 

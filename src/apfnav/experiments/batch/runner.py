@@ -11,7 +11,9 @@ the same whatever executes it. Executors:
   ``workers`` single-threaded worker processes listening on 127.0.0.1 only, without a
   dashboard; any other value is the address of a running scheduler to connect to.
 
-:func:`run_batch` skips the runs already in the store, claims each run in the store just
+:func:`run_batch` starts a process pool's workers before it expands the suite (they import
+the simulator and load its compiled kernels meanwhile; a batch with nothing left to run
+stops them), skips the runs already in the store, claims each run in the store just
 before it is started (so concurrent batches on one file share the work: a run claimed by
 another live batch is left to it, and waited for at the end), keeps a bounded number of runs in
 flight, commits each result in the parent as it arrives, records a run that raised in the
@@ -214,19 +216,40 @@ def _exit_with_parent(poll_s: float = 1.0) -> None:
     threading.Thread(target=watch, name="apfnav-parent-watch", daemon=True).start()
 
 
-def _worker_init() -> None:
+def _worker_init(warm_up: bool = False) -> None:
     """Pool workers ignore Ctrl-C (the parent decides, and stops them, on an interrupt),
     exit when their parent dies, and keep BLAS to one thread: the pool's processes are
     the parallelism (N workers x a BLAS thread per core oversubscribed the cores and ran
     the reachable descent's products 2x slower; Dask's nanny does the same for its
-    workers)."""
+    workers). With ``warm_up`` they also import the simulator and load its compiled
+    kernels (:func:`_warm_up`) before their first run."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _exit_with_parent()
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # installed without the cli extra: BLAS keeps its threads
-        return
-    threadpool_limits(limits=1)
+        pass
+    else:
+        threadpool_limits(limits=1)
+    if warm_up:
+        _warm_up()
+
+
+def _warm_up() -> None:
+    """Import the simulator and load the ray-cast and controller kernels from numba's
+    disk cache (about 2-3 s of a worker's start that its first run would otherwise pay:
+    a batch starts its workers before it expands its suite, so this runs meanwhile).
+    Never raises: a run that needs something that failed here fails with its own error."""
+    try:
+        from apfnav.control import jit
+        from apfnav.sim import jit_raycast
+        from apfnav.sim import simulate as _  # noqa: F401  (the imports a run makes)
+
+        if jit.enabled():
+            jit_raycast.warm_up()
+            jit.warm_up()
+    except Exception:  # noqa: BLE001 - a warm-up is an optimisation only
+        log.debug("worker warm-up failed", exc_info=True)
 
 
 class ProcessExecutor:
@@ -234,7 +257,13 @@ class ProcessExecutor:
 
     name = "processes"
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(self, workers: int | None = None, *, wait: bool = True,
+                 warm_up: bool = False) -> None:
+        """``workers`` processes (default: CPUs). ``wait``: return once every worker has
+        started (else at once, so the caller's own work overlaps their start; the tasks
+        submitted meanwhile queue behind it); ``warm_up``: workers load the simulator's
+        kernels first (:func:`_warm_up`)."""
+        import functools
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
@@ -242,23 +271,38 @@ class ProcessExecutor:
         self._pool = ProcessPoolExecutor(
             max_workers=self.workers,
             mp_context=multiprocessing.get_context("spawn"),
-            initializer=_worker_init,
+            initializer=functools.partial(_worker_init, bool(warm_up)),
         )
         # Start every worker now, with SIGINT ignored from birth (a Ctrl-C during their
         # start-up must not print tracebacks from the children).
+        self._started: list | None = None
         try:
             with _sigint_ignored():
-                started = [self._pool.submit(os.getpid) for _ in range(self.workers)]
-            for fut in started:
-                fut.result()
+                self._started = [self._pool.submit(os.getpid) for _ in range(self.workers)]
+            if wait:
+                self._wait_started()
         except BaseException:
             self.terminate()
             raise
+
+    def _wait_started(self) -> None:
+        """Block until every worker has started (raises BatchError if one died)."""
+        from concurrent.futures.process import BrokenProcessPool
+
+        started, self._started = self._started, None
+        try:
+            for fut in started or ():
+                fut.result()
+        except BrokenProcessPool as exc:
+            raise BatchError(f"a worker process died at its start: {exc}") from None
 
     def imap_unordered(self, fn: Callable, items: list) -> Iterator[tuple[int, Any]]:
         from concurrent.futures import FIRST_COMPLETED, wait
         from concurrent.futures.process import BrokenProcessPool
 
+        # not waiting for the workers' start (with ``wait=False``): the runs queue behind
+        # it, claimed now, as they were when the pool was started first
+        self._started = None
         limit = 2 * self.workers + 2
         pending: dict[Any, int] = {}
         it = iter(enumerate(items))
@@ -624,8 +668,17 @@ def _run_batch(
     own = executor is None
     if own and workers is not None and (isinstance(workers, bool) or workers < 0):
         raise BatchError(f"--workers: expected an integer >= 0, got {workers!r}")
-    runs = suite.runs()
-    store = ResultStore(Path(db))
+    # the pool starts (and its workers load the kernels) while the suite is expanded
+    early = None
+    if own and dask is None and workers != 0:
+        early = ProcessExecutor(workers, wait=False, warm_up=True)
+    try:
+        runs = suite.runs()
+        store = ResultStore(Path(db))
+    except BaseException:
+        if early is not None:
+            early.terminate()
+        raise
     summary = BatchSummary(suite.name, len(runs))
     try:
         done = store.done_keys(suite.name)
@@ -642,7 +695,8 @@ def _run_batch(
         if not todo:
             summary.wall_s = time.perf_counter() - t0
             return summary
-        ex = make_executor(workers, dask) if own else executor
+        ex = early if early is not None else make_executor(workers, dask) if own else executor
+        early = None
         summary.executor = getattr(ex, "name", type(ex).__name__)
         bar = _progress(progress)
         claimant = Claimant()
@@ -688,6 +742,8 @@ def _run_batch(
             with contextlib.suppress(ApfnavError):
                 store.release_claims(claimant)
     finally:
+        if early is not None:  # not handed over (nothing to run, or an error)
+            early.terminate()
         store.close()
         summary.wall_s = time.perf_counter() - t0
     return summary
