@@ -170,3 +170,35 @@ def test_false_echoes_make_the_design_confirm_stored_coordinates():
     assert d.values["confirm_hits"] == 2 and "false echoes" in d.reasons["confirm_hits"]
     with pytest.raises(ConfigError, match="SensorProfile.false_rate"):
         SensorProfile(range=30.0, kind="omni", false_rate=1.5)
+
+
+def test_the_reachable_paths_climb_no_steeper_than_the_vehicle():
+    """3D reachable design: ``reach_climb_deg`` is the feasibility's climb angle (the
+    smaller of max_pitch and asin(climb rate / v)); ``reach_path_model = "plan"`` where the
+    paths (``L + pi R``) lie within the sensor's range, else the arc; 2D: neither."""
+    from apfnav.control.feasibility import climb_angle
+
+    d = design(REMUS, SensorProfile.forward_looking(30.0))
+    want = math.degrees(min(math.radians(21.0), math.asin(0.5 / 1.5)))
+    assert climb_angle(REMUS) == pytest.approx(math.radians(want))
+    assert d.values["reach_climb_deg"] == pytest.approx(want)
+    assert d.config.reach_climb_deg == pytest.approx(want)
+    assert "reach_climb_deg" in d.reasons
+    # REMUS: the paths (L + pi R = 68 m) reach past the 30 m fan: the arc
+    assert d.config.reach_path_model == "arc"
+    assert d.values["reach_horizon"] > 30.0
+    # a tight turner (Prestero's REMUS: R 4 m): the paths lie within the fan's range
+    tight = dataclasses.replace(REMUS, turn_radius=4.0, heading_lag=0.9)
+    dt = design(tight, SensorProfile.forward_looking(30.0))
+    assert dt.values["reach_horizon"] <= 30.0
+    assert dt.config.reach_path_model == "plan" and dt.config.reach_climb_deg == pytest.approx(want)
+    assert "within" in dt.reasons["reach_path_model"]
+    # and a REMUS with a fan that sees past its paths
+    assert design(REMUS, SensorProfile.forward_looking(80.0)).config.reach_path_model == "plan"
+    weak = dataclasses.replace(REMUS, max_climb_rate=0.25)  # weaker stern planes
+    assert design(weak, SensorProfile.forward_looking(30.0)).values["reach_climb_deg"] == (
+        pytest.approx(math.degrees(math.asin(0.25 / 1.5))))
+    flat = dataclasses.replace(REMUS, dimension=2, max_pitch=None, max_climb_rate=None)
+    d2 = design(flat, SensorProfile(range=30.0, beams_deg=[(a, 0.0) for a in range(-60, 61, 5)]))
+    assert d2.config.descent == "reachable" and "reach_climb_deg" not in d2.values
+    assert d2.config.reach_climb_deg == 0.0 and d2.config.reach_path_model == "arc"

@@ -73,7 +73,8 @@ def test_paper_controller_loads_only_the_one_call_kernel(fresh):
 def test_stage_by_stage_controller_loads_the_stage_kernels_only(fresh):
     out = fresh["reachable"]
     assert out["fast"] is False
-    assert out["warmed"] == ["closest_approach", "field_pass", "insert_full", "merge"]
+    assert out["warmed"] == ["closest_approach", "field_pass", "insert_full", "merge",
+                             "reachable"]
     assert out["signatures"]["track"] == 0
     assert all(out["signatures"][k] == 1 for k in ("merge", "field_pass", "insert_full",
                                                    "closest_approach"))

@@ -8,7 +8,7 @@ import pytest
 
 import apfnav.presets as presets
 from apfnav import ControllerConfig
-from apfnav.control.config import FEATURES, flatten_table, merge_tables, nested_table
+from apfnav.control.config import CHOICES, FEATURES, flatten_table, merge_tables, nested_table
 from apfnav.errors import ConfigError
 
 SRC = pathlib.Path(__file__).resolve().parents[2] / "src" / "apfnav"
@@ -72,8 +72,11 @@ def test_a_feature_setting_with_its_feature_off_is_an_error():
     for feature, names in FEATURES.items():
         for name in names:
             default = getattr(ControllerConfig(), name)
-            value = (not default) if isinstance(default, bool) else (
-                7 if isinstance(default, int) else 0.37)
+            if isinstance(default, str):  # a choice: another of its values
+                value = next(c for c in CHOICES[name] if c != default)
+            else:
+                value = (not default) if isinstance(default, bool) else (
+                    7 if isinstance(default, int) else 0.37)
             with pytest.raises(ConfigError, match=name):
                 ControllerConfig(**{name: value})
             on = {"speed_clearance": 1.0} if feature == "speed" else {"descent": feature}

@@ -176,6 +176,14 @@ class ControllerConfig:
         reach_truncate: a path earns no progress towards the destination past its first
             sample within ``body_radius`` + 1 m of a stored coordinate (true/false;
             default false).
+        reach_path_model: how a path is predicted: ``"arc"`` (default: one arc of the
+            turning radius in the plane of the heading and the candidate,
+            :func:`apfnav.control.descent.reachable.predicted_paths`) or ``"plan"`` (3D: a
+            turn in plan and a separate climb to the candidate's elevation, clipped to
+            ``reach_climb_deg``, as the heading and pitch autopilots fly it:
+            :func:`apfnav.control.descent.paths.plan_climb_paths`; in 2D the arc).
+        reach_climb_deg: steepest flight-path angle the vehicle holds, deg, in [0, 90),
+            read by ``reach_path_model = "plan"`` (0, the default: no limit).
 
     The costs are in units of ``w_d`` x m, "metres of progress" towards a far
     destination (see :mod:`apfnav.control.descent.reachable`). The defaults of ``reach_delay`` and
@@ -242,6 +250,8 @@ class ControllerConfig:
     reach_barrier: float = 10.0
     reach_carry_turn: bool = False
     reach_truncate: bool = False
+    reach_path_model: str = "arc"
+    reach_climb_deg: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -399,7 +409,7 @@ FEATURES: dict[str, tuple[str, ...]] = {
     "lookahead": ("lookahead", "lookahead_directions", "lookahead_inertia"),
     "reachable": ("reach_horizon", "reach_delay", "reach_clearance", "reach_headings",
                   "reach_inertia", "reach_vertical_cost", "reach_barrier", "reach_carry_turn",
-                  "reach_truncate"),
+                  "reach_truncate", "reach_path_model", "reach_climb_deg"),
     "speed": ("slow_clearance", "min_speed"),
 }
 """The parameters read only by one feature: ``"lookahead"`` and ``"reachable"`` (the
@@ -419,7 +429,8 @@ DESCENT_TABLE: dict[str, dict[str, str]] = {
                   "clearance": "reach_clearance", "headings": "reach_headings",
                   "inertia": "reach_inertia", "vertical_cost": "reach_vertical_cost",
                   "barrier": "reach_barrier", "carry_turn": "reach_carry_turn",
-                  "truncate": "reach_truncate"},
+                  "truncate": "reach_truncate", "path_model": "reach_path_model",
+                  "climb_deg": "reach_climb_deg"},
 }
 """File-table keys of each descent (``[controller.descent]``, with ``kind``) -> the
 :class:`ControllerConfig` field they set."""
@@ -579,6 +590,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "repulsion_law": ("inverse", "clearance"),
     "descent": ("gradient", "lookahead", "reachable"),
     "memory_relevance": ("goal", "distance"),
+    "reach_path_model": ("arc", "plan"),
 }
 """The string parameters and their allowed values (the first is the default)."""
 
@@ -610,6 +622,7 @@ _RANGES: dict[str, tuple[float, bool, float, bool]] = {
     "reach_inertia": _COST,
     "reach_vertical_cost": _COST,
     "reach_barrier": _COST,
+    "reach_climb_deg": (0.0, True, 90.0, False),
     "speed_clearance": _CLEARANCE,
     "slow_clearance": _CLEARANCE,
     "speed_margin": _CLEARANCE,

@@ -35,6 +35,8 @@ results are those of the stage-by-stage code bit for bit.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -108,7 +110,8 @@ class AvoidanceController(ControllerBase):
         ) if p.speed_clearance > 0.0 else None
         self._fast = self._fast_parts()
         if self._fast is None and self.memory.uses_jit:  # the stage-by-stage kernels
-            jit.warm_up(("merge", "field_pass", "insert_full", "closest_approach"))
+            jit.warm_up(("merge", "field_pass", "insert_full", "closest_approach")
+                        + (("reachable",) if p.descent == "reachable" else ()))
         self.reset()
 
     def _fast_parts(self) -> tuple | None:
@@ -223,15 +226,43 @@ class AvoidanceController(ControllerBase):
         w_used = w_d * p.escape_goal_factor if escape.active and not escaping else w_d
         return Command(d, escape.mode, float(w_used), len(memory), escape.count, speed)
 
+    def _sim_step(self, position: np.ndarray, detections: np.ndarray, t: float,
+                  state: object | None) -> Command:
+        """:meth:`step` for the simulator's loop, whose inputs it made itself: ``position``
+        a float64 (D,) array, ``detections`` a sensor scan's (N, D) float64 points and
+        ``t`` a float time (s); the same command bit for bit. With the one-call step the
+        shape and type checks of :meth:`step` are skipped (finiteness and the time order
+        are still checked: anything off goes through :meth:`step`, which names it);
+        otherwise it is :meth:`step`. The public :meth:`step` validates user input."""
+        fast = self._fast
+        last = self._t
+        D = self.dimension
+        if (fast is None or self.memory is not fast[0] or self.obstacles is not fast[1]
+                or self.descent is not fast[2] or not (last is None or t >= last)
+                or type(position) is not np.ndarray or position.dtype != np.float64
+                or position.shape != (D,)
+                or type(detections) is not np.ndarray or detections.dtype != np.float64
+                or detections.ndim != 2 or detections.shape[1] != D
+                or not detections.flags.c_contiguous):
+            return self.step(position, detections, t, state)
+        x = position.copy()
+        if not all(map(math.isfinite, x.tolist())) or not math.isfinite(t):
+            return self.step(position, detections, t, state)
+        self._t = t
+        # the kernel reads the detections only: a writable copy of a (read-only) scan
+        det = detections if detections.flags.writeable else detections.copy()
+        return self._track_step(fast, x, t, det, state, checked=True)
+
     def _track_step(self, fast: tuple, x: np.ndarray, t: float, detections: ArrayLike | None,
-                    state: object | None) -> Command:
+                    state: object | None, checked: bool = False) -> Command:
         """:meth:`step` with one compiled call (:func:`apfnav.control.jit.track_kernel`)
         for stages 1-4 (the gradient descent: its hooks return their input); the same
-        results as the stage-by-stage code. ``x`` and ``t`` are validated; the deadlock
-        monitor, an escape's start and (in an escape) its vector run here."""
+        results as the stage-by-stage code. ``x`` and ``t`` are validated (and with
+        ``checked`` the detections: a C-contiguous, writable float64 (N, D) array); the
+        deadlock monitor, an escape's start and (in an escape) its vector run here."""
         memory, _, _, kernel, params, out, head, vectors, flags, work = fast
         D = self.dimension
-        det = as_detections_raw(detections, D)
+        det = detections if checked else as_detections_raw(detections, D)
         if det.shape[0] > flags.shape[0]:  # scratch for this many detections
             flags = np.zeros(det.shape[0] + memory.capacity, dtype=np.bool_)
             work = np.zeros((flags.shape[0], D))

@@ -38,6 +38,7 @@ from apfnav.control.config import (
 )
 from apfnav.control.feasibility import (
     Feasibility,
+    climb_angle,
     feasibility,
     level_spacing,
     view_capacity,
@@ -168,7 +169,9 @@ _ORDER = ("sensor_range", "reaction_distance", "w_o", "w_d", "influence_distance
           "path_halfwidth", "merge_distance", "forget_distance", "pin_radius", "confirm_hits",
           "deadlock_window", "min_progress", "escape_distance", "escape_growth",
           "escape_duration", "body_radius", "descent", "reach_horizon", "reach_delay",
-          "reach_clearance", "reach_carry_turn", "reach_truncate", "speed_clearance",
+          "reach_clearance", "reach_carry_turn", "reach_truncate", "reach_path_model",
+          "reach_climb_deg",
+          "speed_clearance",
           "slow_clearance", "min_speed", "repulsion_law", "capacity", "memory_relevance",
           "lookahead")
 
@@ -412,6 +415,19 @@ def design(vehicle: VehicleProfile, sensor: SensorProfile,
         put("reach_carry_turn", big_l > 0.0, "the lag run follows the turn the vehicle is "
                                              "in" if big_l > 0 else "no lag")
         put("reach_truncate", True, "no progress counted through an obstacle")
+        gamma = climb_angle(vehicle)
+        if gamma is not None and 0.0 < gamma < 0.5 * math.pi:
+            horizon = big_l + math.pi * r
+            plan = horizon <= s
+            put("reach_path_model", "plan" if plan else "arc",
+                (f"the paths (L + pi R = {horizon:.1f} m) lie within the sensor's "
+                 f"{s:g} m: predicted as flown, a turn in plan and a separate climb" if plan
+                 else f"the paths (L + pi R = {horizon:.1f} m) reach past the sensor's "
+                      f"{s:g} m: one arc (docs/design.md, 'Path models')"))
+            put("reach_climb_deg", math.degrees(gamma),
+                f"the climb gamma = {math.degrees(gamma):.1f} deg (the smaller of max_pitch "
+                "and asin(climb rate / v))" + ("" if plan else
+                                               "; read only by reach_path_model = 'plan'"))
     else:
         why_not = ("turns on the spot" if spot else
                    f"the sensor sees only {feas.level_azimuth_deg:.0f} deg either side at "

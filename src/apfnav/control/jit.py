@@ -57,6 +57,7 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
 
@@ -250,8 +251,19 @@ def register_fma() -> None:
         return lambda a, b, c: llvm_fma(a, b, c)
 
 
+# _merge_py: from this many stored entries, and detections, times 3^(D-1) (the runs of
+# three cells searched) the nearest-entry search uses the grid; below, building it costs
+# more than it saves (measured, compiled: 100 entries x 580 detections in 2D 90 -> 36 us;
+# 200 x 10 in 3D 4.6 -> 17 us with the grid, so the scan)
+_MERGE_GRID_MIN = 16
+_MERGE_GRID_DETECTIONS = 32
 KERNELS = ("merge", "field_pass", "insert_full", "closest_approach", "track")
 """The names :func:`warm_up` takes: the four stage kernels, then :func:`track_kernel`."""
+OPTIONAL_KERNELS = ("reachable",)
+"""Names :func:`warm_up` also takes, never warmed by default: ``"reachable"``, the
+kernels of :mod:`apfnav.control.jit_reachable` (``geometry``, ``bounds``, ``score``:
+the reachable descent's predicted paths, second bound and scores) and its einsum probe,
+for a controller whose descent is reachable."""
 
 
 def warm_up(kernels: tuple[str, ...] | None = None) -> bool:
@@ -259,9 +271,9 @@ def warm_up(kernels: tuple[str, ...] | None = None) -> bool:
     numba); returns :func:`enabled`.
 
     Args:
-        kernels: names from :data:`KERNELS`; None: all of them, unless called inside
-            :func:`deferred_warm_up` (a controller being built, which then warms only the
-            kernels its step calls).
+        kernels: names from :data:`KERNELS` and :data:`OPTIONAL_KERNELS`; None: all of
+            :data:`KERNELS`, unless called inside :func:`deferred_warm_up` (a controller
+            being built, which then warms only the kernels its step calls).
     """
     if not enabled():
         return False
@@ -269,9 +281,10 @@ def warm_up(kernels: tuple[str, ...] | None = None) -> bool:
         if _state.get("defer", 0):
             return True
         kernels = KERNELS
-    bad = [k for k in kernels if k not in KERNELS]
+    bad = [k for k in kernels if k not in KERNELS + OPTIONAL_KERNELS]
     if bad:
-        raise ValueError(f"kernels: expected names from {KERNELS}, got {bad}")
+        raise ValueError(f"kernels: expected names from {KERNELS + OPTIONAL_KERNELS}, "
+                         f"got {bad}")
     warm = _state.setdefault("warmed", set())
     todo = [k for k in kernels if k not in warm]
     if not todo:
@@ -283,7 +296,13 @@ def warm_up(kernels: tuple[str, ...] | None = None) -> bool:
     fixed = np.ones(dim)
     fixed.flags.writeable = False  # a controller's destination is read-only
     for name in todo:
-        if name == "merge":
+        if name in OPTIONAL_KERNELS:
+            load = _optional_warm_ups.get(name)
+            if load is None:
+                raise ValueError(f"kernels: {name!r} is registered when its module is "
+                                 "imported (apfnav.control.jit_reachable); import it first")
+            load()
+        elif name == "merge":
             merge(rec, 1, np.zeros((1, dim)), 1.0, 0.0, 16.0, np.zeros(1, dtype=np.bool_))
         elif name == "field_pass":
             field_pass(rec, 1, np.ones(dim), np.ones(dim), np.ones(dim),
@@ -303,6 +322,20 @@ def warm_up(kernels: tuple[str, ...] | None = None) -> bool:
                            np.empty((4, dim)), np.empty(dim))
         warm.add(name)
     return True
+
+
+def register_warm_up(name: str, load: Callable[[], None]) -> None:
+    """Register ``load`` (no arguments) as the warm-up of the optional kernel set ``name``
+    (one of :data:`OPTIONAL_KERNELS`): the module that owns those kernels registers it
+    when imported (:mod:`apfnav.control.jit_reachable` does, for ``"reachable"``), so this
+    module does not import it."""
+    if name not in OPTIONAL_KERNELS:
+        raise ValueError(f"name: expected one of {OPTIONAL_KERNELS}, got {name!r}")
+    _optional_warm_ups[name] = load
+
+
+_optional_warm_ups: dict[str, Callable[[], None]] = {}
+""":func:`register_warm_up`'s loaders, by name."""
 
 
 class deferred_warm_up:  # noqa: N801  (used as a context manager, like a function)
@@ -412,21 +445,155 @@ def _merge_py(rec, n, det, merge2, t, max_count, merged):  # pragma: no cover - 
     k, D = det.shape
     nearest = np.empty(k, np.int64)
     hits = 0
-    for a in range(k):
-        best = np.inf
-        bj = 0
+    # The nearest entry of each detection, where it is closer than the merge distance
+    # (elsewhere it is not used): over the entries of the 3^D grid cells around the
+    # detection's, cells of side the merge distance (+1e-4, beyond every rounding: an
+    # entry whose computed squared distance is below merge2 lies in them), the lowest
+    # index among equal distances, as the scan over every entry gives. The scan itself
+    # for few entries or coordinates too large (or not finite) for exact cell indices.
+    cell = math.sqrt(merge2) * (1.0 + 1e-4)
+    runs3 = 3 ** (D - 1)
+    grid = (n >= _MERGE_GRID_MIN * runs3 and k >= _MERGE_GRID_DETECTIONS * runs3
+            and cell > 0.0 and cell < np.inf)
+    if grid:
+        inv = 1.0 / cell
+        ce = np.empty((n, D), np.int64)
+        lo = np.empty(D, np.int64)
+        hi = np.empty(D, np.int64)
         for j in range(n):
-            s = 0.0
             for d in range(D):
-                q = det[a, d] - rec[j, d]
-                s += q * q
-            if s < best:
-                best = s
-                bj = j
-        nearest[a] = bj
-        merged[a] = best < merge2
-        if merged[a]:
-            hits += 1
+                v = rec[j, d] * inv
+                if not abs(v) < 1e8:
+                    grid = False
+                    break
+                c = np.int64(math.floor(v))
+                ce[j, d] = c
+                if j == 0 or c < lo[d]:
+                    lo[d] = c
+                if j == 0 or c > hi[d]:
+                    hi[d] = c
+            if not grid:
+                break
+    if grid:
+        span = 1.0
+        for d in range(D):
+            span *= float(hi[d] - lo[d] + 3)
+        grid = span < 4e18  # the keys fit in int64
+    if grid:
+        stride = np.empty(D, np.int64)
+        size = 1
+        for d in range(D - 1, -1, -1):
+            stride[d] = size
+            size *= hi[d] - lo[d] + 3  # a padding cell each side: the neighbours' keys
+        keys = np.empty(n, np.int64)
+        for j in range(n):
+            key = 0
+            for d in range(D):
+                key += (ce[j, d] - lo[d] + 1) * stride[d]
+            keys[j] = key
+        # entries by key (a bottom-up merge sort: numpy's argsort and searchsorted would
+        # make a cache load import numba's array-math registries, ~0.3 s)
+        order = np.arange(n)
+        tmp = np.empty(n, np.int64)
+        width = 1
+        while width < n:
+            for left in range(0, n, 2 * width):
+                mid = min(left + width, n)
+                right = min(left + 2 * width, n)
+                i, j, o = left, mid, left
+                while i < mid and j < right:
+                    if keys[order[j]] < keys[order[i]]:
+                        tmp[o] = order[j]
+                        j += 1
+                    else:
+                        tmp[o] = order[i]
+                        i += 1
+                    o += 1
+                while i < mid:
+                    tmp[o] = order[i]
+                    i += 1
+                    o += 1
+                while j < right:
+                    tmp[o] = order[j]
+                    j += 1
+                    o += 1
+            order, tmp = tmp, order
+            width *= 2
+        sk = np.empty(n, np.int64)
+        for i in range(n):
+            sk[i] = keys[order[i]]
+        cd = np.empty(D, np.int64)
+        for a in range(k):
+            best = np.inf
+            bj = 0
+            inside = True
+            for d in range(D):
+                v = det[a, d] * inv
+                if not abs(v) < 1e8:
+                    inside = False
+                    break
+                c = np.int64(math.floor(v))
+                if c < lo[d] - 1 or c > hi[d] + 1:  # no entry in a neighbouring cell
+                    inside = False
+                    break
+                cd[d] = c - lo[d] + 1
+            if inside:
+                # the 3^(D-1) runs of 3 consecutive keys (the last axis has stride 1)
+                runs = 1
+                for _ in range(D - 1):
+                    runs *= 3
+                for r in range(runs):
+                    key = 0
+                    ok = True
+                    rr = r
+                    for d in range(D - 1):
+                        c = cd[d] + rr % 3 - 1
+                        rr //= 3
+                        if c < 0 or c > hi[d] - lo[d] + 2:
+                            ok = False
+                        key += c * stride[d]
+                    if not ok:
+                        continue
+                    key += cd[D - 1]
+                    i0, hi0 = 0, n  # the first sorted key >= key - 1
+                    while i0 < hi0:
+                        mid = (i0 + hi0) // 2
+                        if sk[mid] < key - 1:
+                            i0 = mid + 1
+                        else:
+                            hi0 = mid
+                    i1 = i0
+                    while i1 < n and sk[i1] <= key + 1:
+                        i1 += 1
+                    for i in range(i0, i1):
+                        j = order[i]
+                        s = 0.0
+                        for d in range(D):
+                            q = det[a, d] - rec[j, d]
+                            s += q * q
+                        if s < best or (s == best and j < bj):
+                            best = s
+                            bj = j
+            nearest[a] = bj
+            merged[a] = best < merge2
+            if merged[a]:
+                hits += 1
+    else:
+        for a in range(k):
+            best = np.inf
+            bj = 0
+            for j in range(n):
+                s = 0.0
+                for d in range(D):
+                    q = det[a, d] - rec[j, d]
+                    s += q * q
+                if s < best:
+                    best = s
+                    bj = j
+            nearest[a] = bj
+            merged[a] = best < merge2
+            if merged[a]:
+                hits += 1
     if hits == 0:
         return 0
     count = np.zeros(n, np.int64)

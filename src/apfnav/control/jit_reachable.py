@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from apfnav.control.jit import fma, register_fma
+from apfnav.control.jit import fma, register_fma, register_warm_up
 
-__all__ = ["path_geometry", "bound_terms", "score_rows", "matches_numpy", "SAFETY"]
+__all__ = ["path_geometry", "bound_terms", "score_rows", "matches_numpy", "warm_up", "SAFETY"]
 
 _state: dict[str, Any] = {}
 
@@ -305,3 +305,27 @@ def _score_rows_py(flat, samples, rows, points_t, p2, r2, weight, need, body_rad
             size += abs(extra[t, k])
         cost_out[r] = total
         err_out[r] = rel_err * size + 1e-300
+
+
+def warm_up() -> None:
+    """Load (or compile) the three :mod:`apfnav.control.jit_reachable` kernels by calls of
+    the argument types the reachable descent passes (C-contiguous, writable float64
+    arrays; one signature serves 2D and 3D), and run its einsum probe."""
+    matches_numpy()
+    K, S, D, M = 2, 5, 3, 2
+    e = np.zeros((K, D))
+    e[:, 0] = 1.0
+    s = np.linspace(0.0, 1.0, S)
+    paths, goal2, p2 = path_geometry(
+        1.0, e[0].copy(), e.copy(), e.copy(), np.ones(K), s, s.copy(), np.zeros(S),
+        ((np.zeros(S), e[0].copy()),), np.ones(D))
+    flat = np.ascontiguousarray(paths.reshape(K * S, D))
+    points_t = np.ones((D, M))
+    r2 = np.full(M, float(D))
+    w, need = np.ones(M), np.ones(M)
+    bound_terms(flat, S, 2, points_t, p2, r2, w, need, 0.5)
+    score_rows(flat, S, np.arange(K), points_t, p2, r2, w, need, 0.5, 1.0, None, 1.0,
+               goal2, 1.0, 0.01, np.zeros((1, K)))
+
+
+register_warm_up("reachable", warm_up)

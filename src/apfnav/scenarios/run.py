@@ -28,6 +28,7 @@ def simulate(
     overrides: dict[str, Any] | None = None,
     record_hits: bool = True,
     record: bool = False,
+    record_every: int = 1,
 ) -> sim_loop.SimResult:
     """Run ``scenario`` with ``controller`` until arrival, collision or timeout.
 
@@ -35,9 +36,10 @@ def simulate(
         scenario: a :class:`~apfnav.scenarios.Scenario`, a built-in name or a TOML path
             (loaded with :func:`~apfnav.scenarios.load_scenario`, which raises
             :class:`~apfnav.errors.ScenarioError` naming what is wrong).
-        controller, seed, overrides, record_hits, record: as
+        controller, seed, overrides, record_hits, record, record_every: as
             :func:`apfnav.sim.simulate.simulate` (``record=True`` keeps what
-            :meth:`~apfnav.sim.simulate.SimResult.to_html` shows).
+            :meth:`~apfnav.sim.simulate.SimResult.to_html` shows; ``record_every=k``
+            keeps one trajectory row every ``k`` control steps, for long runs).
 
     Returns:
         the :class:`~apfnav.sim.simulate.SimResult`.
@@ -45,4 +47,4 @@ def simulate(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     return sim_loop.simulate(scenario, controller, seed, overrides=overrides,
-                          record_hits=record_hits, record=record)
+                          record_hits=record_hits, record=record, record_every=record_every)

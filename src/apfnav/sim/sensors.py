@@ -32,6 +32,7 @@ import contextlib
 import copy
 import math
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -74,18 +75,24 @@ def body_to_world(attitude: Any) -> np.ndarray:
     a = np.asarray(attitude, dtype=float)
     if a.shape != (3,):
         raise InputError(f"attitude: expected shape (3,) roll, pitch, yaw, got {a.shape}")
-    cr, sr = math.cos(a[0]), math.sin(a[0])
-    cp, sp = math.cos(a[1]), math.sin(a[1])
-    cy, sy = math.cos(a[2]), math.sin(a[2])
+    return _rotation(*a.tolist())
+
+
+def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """:func:`body_to_world` of three floats (rad), unchecked (a scan's hot path)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
     # Rz(yaw) @ Ry(pitch) @ Rx(roll) multiplied out, with the nose-up pitch matrix
-    # Ry = [[cp, 0, -sp], [0, 1, 0], [sp, 0, cp]].
+    # Ry = [[cp, 0, -sp], [0, 1, 0], [sp, 0, cp]]. One flat list, then the (3, 3) shape
+    # (the same C-ordered array as from nested rows, made faster).
     return np.array(
         [
-            [cy * cp, -cy * sp * sr - sy * cr, -cy * sp * cr + sy * sr],
-            [sy * cp, -sy * sp * sr + cy * cr, -sy * sp * cr - cy * sr],
-            [sp, cp * sr, cp * cr],
+            cy * cp, -cy * sp * sr - sy * cr, -cy * sp * cr + sy * sr,
+            sy * cp, -sy * sp * sr + cy * cr, -sy * sp * cr - cy * sr,
+            sp, cp * sr, cp * cr,
         ]
-    )
+    ).reshape(3, 3)
 
 
 # --------------------------------------------------------------------------- detections
@@ -369,6 +376,13 @@ class _Sensor:
             raise InputError("rng: a sensor with noise, dropout or false returns needs a Generator")
         dirs, beams = self.ray_directions(state)
         true = self._raycast(world, pos, dirs, state)
+        return self._detections(D, pos, true, dirs, beams, rng)
+
+    def _detections(self, D: int, pos: np.ndarray, true: np.ndarray, dirs: np.ndarray,
+                    beams: np.ndarray, rng: np.random.Generator | None) -> Detections:
+        """The error model applied to the true ranges ``true`` (R,) of the rays ``dirs``
+        (R, D) cast from ``pos`` (D,), m: the scan's :class:`Detections` (``true`` is
+        not kept: a caller may reuse its buffer)."""
         R = true.shape[0]
         hit = np.isfinite(true)
         measured = true
@@ -385,7 +399,7 @@ class _Sensor:
             hit |= spurious
         if self.dead_beams:  # after every draw: the other rays' randomness is unchanged
             hit &= ~np.isin(beams, self.dead_beams)
-        keep = np.flatnonzero(hit)
+        keep = hit.nonzero()[0]  # np.flatnonzero of a 1-D array, without its call
         if keep.shape[0] == 0:  # open water: the (immutable) empty scan
             empty = _EMPTY.get(D)
             if empty is None:
@@ -394,6 +408,67 @@ class _Sensor:
         r = measured[keep]  # fancy indexing: fresh arrays, owned by the Detections
         return Detections._owned(pos + r[:, None] * dirs[keep],
                                  np.asarray(beams[keep], dtype=np.int64), r)
+
+    def scanner(self, world: World) -> Callable[[VehicleState, np.random.Generator | None],
+                                                  Detections]:
+        """``scan(state, rng)``: :meth:`sense` of ``world`` for one run (the simulator's
+        loop), the same detections bit for bit, with what does not change between scans
+        prepared once: the world's packed tables, writable ray directions (an omni
+        sensor's) and the output buffers of the compiled cast, which is called directly
+        with the frame transform (a beams sensor's) done from the attitude's floats.
+
+        Applies to an omni or beams sensor (not a subclass with its own ray directions or
+        cast) in a :class:`World` the compiled kernels know, with the compiled ray casts
+        enabled when the scanner is made (:func:`apfnav.sim.jit_raycast.enabled` is read
+        once, here); otherwise ``scan`` is :meth:`sense` itself. A state the fast path
+        does not expect (a position not a float64 (D,) array, an attitude not a (3,)
+        array) goes through :meth:`sense`, which names the problem.
+        """
+        def sense(state: VehicleState, rng: np.random.Generator | None = None) -> Detections:
+            return self.sense(world, state, rng)
+
+        D = world.dimension
+        cls = type(self)
+        kind = ("omni" if cls.ray_directions is OmniSensor.ray_directions else
+                "beams" if cls.ray_directions is BeamSensor.ray_directions else None)
+        if (kind is None or cls._raycast is not _Sensor._raycast or type(world) is not World
+                or (self.dimension is not None and self.dimension != D)
+                or not len(world) or not jit_raycast.enabled()):
+            return sense
+        packed = world._jit_packed()
+        if packed is None:
+            return sense
+        cast = jit_raycast.kernels()["cast"]
+        fl, it = packed
+        beams = self._beams
+        R = int(beams.shape[0])
+        dist = np.empty(R)
+        hit = np.empty(R, dtype=np.int64)
+        origin = np.empty((1, D))
+        no_t = np.empty((0, 0))
+        max_range = float(self.max_range)
+        needs_rng = not self.ideal
+        body = self._body if kind == "beams" else None
+        omni = np.array(self._dirs[D]) if kind == "omni" else None  # writable, C order
+
+        def scan(state: VehicleState, rng: np.random.Generator | None = None) -> Detections:
+            pos = state.position
+            if (type(pos) is not np.ndarray or pos.shape != (D,) or pos.dtype != np.float64
+                    or (rng is None and needs_rng)):
+                return self.sense(world, state, rng)
+            if body is not None:  # BeamSensor.ray_directions, from the attitude's floats
+                att = state.attitude
+                if type(att) is not np.ndarray or att.shape != (3,):
+                    return self.sense(world, state, rng)
+                dirs = body @ _rotation(*att.tolist()).T
+            else:  # an omni sensor's fixed rays
+                dirs = omni
+            origin[0] = pos
+            if not cast(fl, it, origin, dirs, True, max_range, dist, hit, no_t, False):
+                return self.sense(world, state, rng)  # a bad direction: the checked path
+            return self._detections(D, pos, dist, dirs, beams, rng)
+
+        return scan
 
 
 _EMPTY: dict[int, Detections] = {}
@@ -657,15 +732,20 @@ _DISC_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def _disc_table(world: World) -> tuple[np.ndarray, np.ndarray, World | None]:
     """(centres (M, 2), radii (M,), the world of the other obstacles or None), cached
-    per world (worlds are immutable): on the world itself (hashing a world costs its
-    obstacles' bytes, about 0.5 ms for a few dozen), else in a weak dictionary."""
-    entry = getattr(world, "__dict__", {}).get("_disc_table")
-    if entry is not None:
-        return entry
-    try:
-        return _DISC_TABLES[world]
-    except (KeyError, TypeError):
-        pass
+    per world (worlds are immutable): a :class:`World` keeps its table on itself, built
+    on first use without consulting the weak dictionary (hashing a world hashes every
+    obstacle's bytes: about 0.3 ms for a BARN world's ~190 discs); only another
+    world-like object is cached in the weak dictionary."""
+    is_world = isinstance(world, World)
+    if is_world:
+        entry = world.__dict__.get("_disc_table")
+        if entry is not None:
+            return entry
+    else:
+        try:
+            return _DISC_TABLES[world]
+        except (KeyError, TypeError):
+            pass
     discs, others = [], []
     for ob in world.obstacles:
         if isinstance(ob, Circle | Point) and ob.dimension == 2:
@@ -676,7 +756,7 @@ def _disc_table(world: World) -> tuple[np.ndarray, np.ndarray, World | None]:
                  dtype=float).reshape(-1, 2)
     r = np.array([ob.radius for ob in discs], dtype=float)
     entry = (C, r, World(tuple(others), world.dimension) if others else None)
-    if isinstance(world, World):
+    if is_world:
         object.__setattr__(world, "_disc_table", entry)
         return entry
     with contextlib.suppress(TypeError):  # an unhashable world: no cache

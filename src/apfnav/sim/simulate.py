@@ -10,14 +10,16 @@ randomness (sensor noise, dropouts, false returns) comes from one
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
 
-from apfnav.control.controller import Command
+from apfnav.control.controller import AvoidanceController, Command
 from apfnav.errors import ConfigError, InputError
 from apfnav.sim import controllers as _registry
 from apfnav.sim.build import make_vehicle, vehicle_hints
@@ -25,6 +27,7 @@ from apfnav.sim.identify import avoidance_distance
 from apfnav.sim.metrics import compute_metrics
 from apfnav.sim.sensor_build import make_sensor
 from apfnav.sim.trajectory import Trajectory, TrajectoryRecorder
+from apfnav.sim.vehicles._common import CompiledAdvance
 
 __all__ = ["CONTROLLERS", "ControlRecord", "SimResult", "simulate", "make_controller",
            "make_vehicle", "make_sensor", "vehicle_hints"]
@@ -207,6 +210,7 @@ def simulate(
     overrides: dict[str, Any] | None = None,
     record_hits: bool = True,
     record: bool = False,
+    record_every: int = 1,
 ) -> SimResult:
     """Run ``scenario`` with ``controller`` until arrival, collision or timeout.
 
@@ -226,6 +230,12 @@ def simulate(
             controller's stored coordinates and the commanded direction
             (:attr:`SimResult.record`, for :meth:`SimResult.to_html`); the run itself is
             the same bit for bit.
+        record_every: keep every ``record_every``-th control step's row of the
+            trajectory (an integer >= 1; 1: every dynamics step), plus the first and
+            last rows and every row where the controller's mode or escape count changes
+            (:class:`~apfnav.sim.trajectory.TrajectoryRecorder`); for long runs. The run
+            and its metrics are the same bit for bit (computed from every step);
+            ``hit_rows`` and ``record.row`` then index the kept rows.
     """
     if not hasattr(scenario, "build_world"):  # a name or a path: loading is a layer above
         raise ConfigError(
@@ -234,6 +244,10 @@ def simulate(
         )
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ConfigError(f"seed: expected an integer >= 0, got {seed!r}")
+    if (isinstance(record_every, bool) or not isinstance(record_every, int | np.integer)
+            or not 1 <= record_every <= _MAX_RECORD_EVERY):
+        raise ConfigError(f"record_every: expected an integer in [1, {_MAX_RECORD_EVERY}] "
+                          f"(control steps between recorded rows), got {record_every!r}")
     wall0 = time.perf_counter()
     rng = np.random.default_rng(int(seed))
     world = scenario.build_world()
@@ -257,11 +271,21 @@ def simulate(
     sensor, ctrl = equip(scenario, ctrl, int(seed), make_sensor)
     goal = scenario.goal_position
     goal_r2 = scenario.goal.radius ** 2
+    # a row whose x or y is farther than this from the goal's is outside the goal ball
+    # whatever the rounding of ``rel @ rel`` (each of its non-negative terms rounds by a
+    # relative 2^-53 at most): the exact test is skipped there (for a radius below
+    # 1e-100 m, where the squares could underflow, never)
+    g0, g1 = goal.tolist()[:2]
+    far = float(scenario.goal.radius) * (1.0 + 1e-6)
+    far = far if far > 1e-100 else math.inf
     radius = vehicle.radius
     dt = float(scenario.dt)
     n_steps = int(math.floor(scenario.duration / dt + 1e-9))
     every = max(1, int(round(1.0 / (scenario.controller_rate * dt))))
-    rec = TrajectoryRecorder(vehicle.actuator_names, vehicle.energy_weights)
+    rec = TrajectoryRecorder(vehicle.actuator_names, vehicle.energy_weights,
+                             every=1 if record_every == 1 else int(record_every) * every,
+                             rows=n_steps + 1 if record_every > 1 else 0,
+                             dimension=dim)
     nominal = float(scenario.vehicle.speed)
     has_obstacles = len(world) > 0
     log = _ControlRecorder(sensor, world, ctrl, dim) if record else None
@@ -270,6 +294,15 @@ def simulate(
     # control steps in one call (one compiled call when it has kernels); the states
     # are the same as step by step, taken from ``ahead`` one per loop iteration
     advance = getattr(vehicle, "advance", None) if every > 1 else None
+    # the per-run fast paths (the same bits): the sensor's scan with its constants
+    # prepared, the controller's step without re-validating what this loop made, the
+    # vehicle's compiled advance with the step's constants computed once
+    scanner = getattr(sensor, "scanner", None)
+    sense = scanner(world) if scanner is not None else partial(sensor.sense, world)
+    trusted = (isinstance(ctrl, AvoidanceController) and "step" not in vars(ctrl)
+               and type(ctrl).step is AvoidanceController.step)
+    ctrl_step = ctrl._sim_step if trusted else ctrl.step  # the built-in step's Command as is
+    run = _advancer(vehicle, dt, every)
     ahead: list[Any] = []
     record_row = rec.record
     state = vehicle.state
@@ -279,19 +312,24 @@ def simulate(
     clear, travelled = 0.0, 0.0
     for k in range(n_steps + 1):
         if k % every == 0:
-            det = sensor.sense(world, state, rng)
-            n_det = int(det.points.shape[0])
-            cmd = _command(ctrl.step(state.position, det.points, state.t, state), dim, name)
+            det = sense(state, rng)
+            n_det = det.points.shape[0]
+            cmd = ctrl_step(state.position, det.points, state.t, state)
+            if not trusted:
+                cmd = _command(cmd, dim, name)
             rec.record_returns(det.points)  # a reference, for the collision-cause metrics
             if record_hits:
                 rec.record_hits(det.points)
             if log is not None:
                 log.add(k, state, det, cmd)
         record_row(state, cmd.mode, cmd.w_d, cmd.memory_size, n_det, cmd.escapes)
-        rel = state.position - goal
-        if float(rel @ rel) <= goal_r2:
-            outcome = "arrived"
-            break
+        pos = state.position
+        if type(pos) is not np.ndarray or not (abs(pos.item(0) - g0) > far
+                                               or abs(pos.item(1) - g1) > far):
+            rel = pos - goal
+            if float(rel @ rel) <= goal_r2:
+                outcome = "arrived"
+                break
         if has_obstacles and travelled >= clear:
             # the signed distance is a lower bound of the true distance, which changes by
             # at most the distance travelled: until the vehicle has moved ``clear`` metres
@@ -306,22 +344,52 @@ def simulate(
         prev = state.position
         if ahead:
             state = ahead.pop()
+        elif run is not None:  # until the next control step (or the last step)
+            ahead = run(cmd.direction, cmd.speed * nominal,
+                        min(every - k % every, n_steps - k))[::-1]
+            state = ahead.pop()
         elif advance is not None:  # until the next control step (or the last step)
             ahead = advance(cmd.direction, dt, cmd.speed * nominal,
                             min(every - k % every, n_steps - k))[::-1]
             state = ahead.pop()
         else:
             state = vehicle.step(cmd.direction, dt, speed=cmd.speed * nominal)
-        step = state.position - prev
-        travelled += math.sqrt(float(step @ step))
+        if has_obstacles:  # read by the collision check only
+            step = state.position - prev
+            travelled += math.sqrt(float(step @ step))
 
     traj = rec.freeze(scenario.dimension)
     collided = outcome == "collided"
-    metrics = compute_metrics(
-        traj, world, goal, goal_radius=scenario.goal.radius, vehicle_radius=radius,
+    metrics = compute_metrics(  # from every row, whatever the decimation
+        rec.full(dim) if rec.decimated else traj, world, goal,
+        goal_radius=scenario.goal.radius, vehicle_radius=radius,
         count_escapes=count_escapes,
         returns=rec.returns(dim) if collided else None,
         avoidance_distance=avoidance_distance(scenario) if collided else None,
     )
+    control = log.freeze() if log is not None else None
+    if control is not None and rec.decimated:  # the rows of the kept trajectory
+        control = dataclasses.replace(control, row=rec.kept_index(control.row))
     return SimResult(scenario, name, int(seed), outcome, metrics, traj, world,
-                     time.perf_counter() - wall0, log.freeze() if log is not None else None)
+                     time.perf_counter() - wall0, control)
+
+
+_MAX_RECORD_EVERY = 10**9
+"""Largest ``record_every`` of :func:`simulate` (control steps)."""
+
+
+def _advancer(vehicle: Any, dt: float, every: int) -> Any:
+    """The vehicle's ``advancer(dt)`` (:class:`~apfnav.sim.vehicles._common.CompiledAdvance`)
+    when it has one and nothing overrides what it stands for (``advance`` between control
+    steps; with one dynamics step per control step, ``step`` too); else None."""
+    make = getattr(vehicle, "advancer", None)
+    if make is None:
+        return None
+    cls = type(vehicle)
+    owner = next((c for c in cls.__mro__ if "_compiled_advancer" in c.__dict__), None)
+    base = CompiledAdvance.__dict__.get("advance")
+    if owner is None or base is None or getattr(cls, "advance", None) is not base:
+        return None
+    if every == 1 and cls.step is not owner.__dict__.get("step"):
+        return None
+    return make(dt)

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["VehicleState"]
+__all__ = ["VehicleState", "new_state"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,3 +49,25 @@ class VehicleState:
     def pitch(self) -> float:
         """Pitch, rad, positive nose up."""
         return float(self.attitude[1])
+
+
+_NEW = object.__new__
+_SET = tuple(VehicleState.__dict__[name].__set__ for name in
+             ("t", "position", "velocity", "attitude", "speed", "actuators"))
+
+
+def new_state(t: float, position: np.ndarray, velocity: np.ndarray, attitude: np.ndarray,
+              speed: float, actuators: np.ndarray) -> VehicleState:
+    """``VehicleState(t, position, velocity, attitude, speed, actuators)`` without the
+    frozen dataclass's ``__init__`` (its slots set directly: about half the cost; a
+    vehicle's compiled step makes one per dynamics step). The caller passes a float
+    ``t`` and ``speed`` and the arrays as they are to be kept."""
+    s = _NEW(VehicleState)
+    st, sp, sv, sa, ss, sx = _SET
+    st(s, t)
+    sp(s, position)
+    sv(s, velocity)
+    sa(s, attitude)
+    ss(s, speed)
+    sx(s, actuators)
+    return s

@@ -553,6 +553,16 @@ class _HeightfieldKernel:
         return np.stack([hf._sdf(p) for hf in params], axis=-1)
 
     @staticmethod
+    def lower_bound(params, p: np.ndarray) -> np.ndarray:
+        """(N,) a cheap lower bound of the min of :meth:`sdf` over the group, m (-inf
+        where none is known): :meth:`World.signed_distance` skips the exact values of
+        points where it exceeds the other obstacles' minimum."""
+        out = params[0]._sdf_lower_bound(p[:, 2])
+        for hf in params[1:]:
+            out = np.minimum(out, hf._sdf_lower_bound(p[:, 2]))
+        return out
+
+    @staticmethod
     def raycast(params, o: np.ndarray, d: np.ndarray, max_range: float) -> np.ndarray:
         if o.shape[0] != d.shape[0]:
             o = np.repeat(o, d.shape[0], axis=0)
@@ -951,6 +961,11 @@ class Heightfield(Obstacle):
             "_fmax": np.array([nx - 1.0, ny - 1.0]),
             "_imax": np.array([nx - 2, ny - 2], dtype=np.intp),
             "_slopes": levels.ravel(),
+            # _sdf_lower_bound: a top above every computed height (the bilinear values
+            # exceed max(H) by rounding only, ~1e-14 |H|) and 1 / sqrt(1 + max slope^2)
+            # shrunk far beyond the rounding of _sdf's arithmetic
+            "_lb_top": float(H.max()) + 1e-9 * (1.0 + float(np.abs(H).max())),
+            "_lb_scale": (1.0 - 1e-9) / math.sqrt(1.0 + float(levels[0].max()) ** 2),
             "_levels": levels.shape[0],
             # floor(log2(w)) for window widths w = 0 .. max cells (w >= 1 in use)
             "_log2": np.array(
@@ -1030,6 +1045,16 @@ class Heightfield(Obstacle):
         # Surface points within rho are >= |g| / sqrt(1 + L^2) away, the others >= rho.
         bound = np.minimum(rho, ag / np.sqrt(1.0 + L * L))
         return np.copysign(np.max(bound, axis=1), g)
+
+    def _sdf_lower_bound(self, z: np.ndarray) -> np.ndarray:
+        """(N,) a lower bound of :meth:`_sdf` at heights ``z`` (N,) m, -inf at or below
+        the top of the seabed: above it the gap g >= z - max(h), and _sdf's first radius
+        (rho = |g|) gives at least |g| / sqrt(1 + L**2) with L <= the largest cell slope.
+        The margins make it hold for the computed (rounded) values, so skipping _sdf
+        where it exceeds another obstacle's distance leaves every minimum's bits."""
+        gap = z - self._lb_top
+        with np.errstate(invalid="ignore"):
+            return np.where(gap > 0.0, gap * self._lb_scale, -np.inf)
 
     def _gap(self, o: np.ndarray, d: np.ndarray, t: np.ndarray) -> np.ndarray:
         """Vertical gap z - h at o + t d; o, d (A, 3), t (A, M) -> (A, M)."""
@@ -1165,11 +1190,54 @@ class World:
         return self.obstacles[i]
 
     def signed_distance(self, points: Any) -> np.ndarray:
-        """Min signed distance (N,) over obstacles of (N, D) or (D,) points, m; inf if none."""
+        """Min signed distance (N,) over obstacles of (N, D) or (D,) points, m; inf if none.
+
+        A costly family with a cheap lower bound (the seabeds) is evaluated only at the
+        points where that bound does not exceed the other obstacles' minimum: elsewhere
+        it cannot be the minimum, so the result has the same bits as evaluating all."""
         p = _as_points(points, self.dimension)
+        if self._sdf_bounded:
+            return self._signed_distance_bounded(p)
         out = np.full(p.shape[0], np.inf)
         for kernel, _, params in self._sdf_groups:
             out = np.minimum(out, np.min(kernel.sdf(params, p), axis=1))
+        return out
+
+    @functools.cached_property
+    def _sdf_bounded(self) -> bool:
+        """True if a family has a ``lower_bound`` and another family can exceed it."""
+        groups = self._sdf_groups
+        return len(groups) > 1 and any(hasattr(k, "lower_bound") for k, _, _ in groups)
+
+    def _signed_distance_bounded(self, p: np.ndarray) -> np.ndarray:
+        """:meth:`signed_distance` of (N, D) points: the families without a lower bound
+        first, then the others only where their bound is not above that minimum (where
+        it is, +inf stands in: it is not the minimum either way); then the same minimum
+        in the same family order as the plain loop (signed zeros included)."""
+        groups = self._sdf_groups
+        n = p.shape[0]
+        mins: list[np.ndarray | None] = [None] * len(groups)
+        rest = np.full(n, np.inf)
+        for i, (kernel, _, params) in enumerate(groups):
+            if not hasattr(kernel, "lower_bound"):
+                mins[i] = np.min(kernel.sdf(params, p), axis=1)
+                rest = np.minimum(rest, mins[i])
+        for i, (kernel, _, params) in enumerate(groups):
+            if mins[i] is None:
+                lb = kernel.lower_bound(params, p)
+                # non-finite points: always the exact values
+                need = ~((lb > rest) & np.isfinite(p).all(axis=1))
+                if need.all():
+                    mins[i] = np.min(kernel.sdf(params, p), axis=1)
+                else:
+                    m = np.full(n, np.inf)
+                    idx = np.flatnonzero(need)
+                    if idx.size:
+                        m[idx] = np.min(kernel.sdf(params, p[idx]), axis=1)
+                    mins[i] = m
+        out = np.full(n, np.inf)
+        for m in mins:
+            out = np.minimum(out, m)
         return out
 
     def collides(self, points: Any, radius: float | np.ndarray = 0.0) -> np.ndarray:

@@ -67,12 +67,13 @@ from apfnav.control import jit, jit_reachable
 from apfnav.control.config import ResolvedConfig
 from apfnav.control.deadlock import perpendicular_basis
 from apfnav.control.descent.base import DescentBase, StepGeometry
+from apfnav.control.descent.paths import PathModel, plan_climb_paths
 from apfnav.control.memory import ObstacleMemory
 from apfnav.control.motion import body_axis
 from apfnav.control.weights import WeightKernel
 
 __all__ = ["ELEVATIONS_DEG", "MAX_SPACING", "PATH_SAMPLES", "TIE_BREAK", "Reachable",
-           "best_path", "candidate_directions", "path_costs", "path_samples",
+           "best_path", "candidate_directions", "path_costs", "path_model", "path_samples",
            "predicted_paths"]
 
 ELEVATIONS_DEG = (-20.0, -10.0, 0.0, 10.0, 20.0)
@@ -173,6 +174,27 @@ def _path_factors(heading: np.ndarray, directions: np.ndarray, radius: float,
         a = k * np.minimum(s_all, delay)  # (S,) angle turned on it
         lag = ((np.sin(a) / k, heading), ((1.0 - np.cos(a)) / k, n))
     return h, e2, theta, s_all, s, arc, lag0, lag
+
+
+def path_model(p: object) -> PathModel:
+    """The path model of a resolved configuration ``p``: with ``p.reach_path_model ==
+    "plan"``, :func:`apfnav.control.descent.paths.plan_climb_paths` in 3D with ``climb =
+    radians(p.reach_climb_deg)`` (None when that is 0) and :func:`predicted_paths` in 2D
+    (the same model in the plane); else :func:`predicted_paths`."""
+    if getattr(p, "reach_path_model", "arc") != "plan":
+        return predicted_paths
+    climb_deg = float(getattr(p, "reach_climb_deg", 0.0))
+    climb = math.radians(climb_deg) if climb_deg > 0.0 else None
+
+    def plan(heading: np.ndarray, directions: np.ndarray, radius: float, horizon: float,
+             delay: float = 0.0, samples: int = PATH_SAMPLES,
+             bend: tuple[np.ndarray, float] | None = None) -> np.ndarray:
+        if directions.shape[1] != 3:
+            return predicted_paths(heading, directions, radius, horizon, delay, samples, bend)
+        return plan_climb_paths(heading, directions, radius, horizon, delay, samples, bend,
+                                climb=climb)
+
+    return plan
 
 
 def _on_arc(arc: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -623,6 +645,7 @@ class Reachable(DescentBase):
         cands = candidate_directions(dimension, p.reach_headings)
         self._cands = np.vstack([cands, np.zeros((1, dimension))])
         self._samples = path_samples(p.reach_horizon)
+        self._paths = path_model(p)  # the paths' model, where not formed compiled
         reach = p.reach_horizon + p.reach_clearance  # m: what the paths can come near
         self._reach2 = reach * reach
         self.reset()
@@ -670,7 +693,8 @@ class Reachable(DescentBase):
         h = body_axis(state, last if last is not None else d)
         bend = self.bend(x, h) if p.reach_carry_turn else None
         norms = None
-        if mem.uses_jit and jit.enabled() and jit_reachable.matches_numpy():
+        if (p.reach_path_model == "arc" and mem.uses_jit and jit.enabled()
+                and jit_reachable.matches_numpy()):
             # the same bits as predicted_paths and path_costs' einsums, in one pass
             h0, e2, theta, _, s_after, arc, lag0, lag = _path_factors(
                 h, U, p.reaction_distance, p.reach_horizon, p.reach_delay, self._samples,
@@ -680,8 +704,8 @@ class Reachable(DescentBase):
                 x - self._destination)
             norms = (goal2, p2)
         else:
-            paths = predicted_paths(h, U, p.reaction_distance, p.reach_horizon,
-                                    p.reach_delay, self._samples, bend)
+            paths = self._paths(h, U, p.reaction_distance, p.reach_horizon,
+                                p.reach_delay, self._samples, bend)
         best = _branch_and_bound(
             paths, U, off, x, self._destination, goal_weight=w_d, w_d=p.w_d,
             min_distance=p.min_distance, weight=w,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -10,7 +11,8 @@ import numpy as np
 from apfnav.errors import InputError
 from apfnav.sim.state import VehicleState
 
-__all__ = ["Vehicle", "as_direction", "as_position", "as_speed", "as_steps", "wrap_angle"]
+__all__ = ["Vehicle", "as_direction", "as_position", "as_speed", "as_steps", "unit_tuple",
+           "wrap_angle"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -78,6 +80,23 @@ def as_direction(direction, dimension: int) -> tuple[float, ...]:
     return tuple(c / n for c in vals)
 
 
+def unit_tuple(direction: np.ndarray, dimension: int) -> tuple[float, ...] | None:
+    """:func:`as_direction` of a float64 ``(dimension,)`` array, the same floats; None
+    when ``direction`` is anything else or zero, NaN or inf (then :func:`as_direction`
+    names the problem)."""
+    if not (type(direction) is np.ndarray and direction.dtype == np.float64
+            and direction.shape == (dimension,)):
+        return None
+    vals = direction.tolist()
+    n2 = math.fsum([c * c for c in vals])  # finite only when every component is
+    if not 0.0 < n2 < math.inf:
+        return None
+    n = math.sqrt(n2)
+    if n == 1.0:
+        return tuple(vals)
+    return tuple(c / n for c in vals)
+
+
 def as_position(position, dimension: int) -> list[float]:
     """Return ``position`` as a list of finite floats of length ``dimension`` or raise."""
     try:
@@ -135,6 +154,27 @@ class CompiledAdvance:
     def _advance_compiled(self, direction, dt: float, speed: float | None,
                           steps: int) -> list[VehicleState]:  # pragma: no cover - overridden
         raise NotImplementedError
+
+    def advancer(self, dt: float) -> Callable[[np.ndarray, float, int], list[VehicleState]] | None:
+        """``run(direction, speed, steps)``: :meth:`advance` with this ``dt`` (s) for the
+        simulator's loop, the same states bit for bit, with the step's constants (``dt``
+        checked, the substeps) computed once; None without a compiled kernel (then
+        :meth:`advance` and :meth:`step` as they are). ``direction`` and ``speed`` (m/s)
+        are checked as by :meth:`advance` only for what the kernel needs: anything else
+        (another array type, a zero or non-finite direction, a bad speed) goes through
+        :meth:`advance`, which names it."""
+        if self._jit is None:
+            return None
+        as_dt(dt)
+        return self._compiled_advancer(float(dt))
+
+    def _compiled_advancer(self, dt: float) -> Callable[[np.ndarray, float, int],
+                                                        list[VehicleState]]:
+        """:meth:`advancer` of a vehicle with a kernel; this default calls :meth:`advance`."""
+        def run(direction: np.ndarray, speed: float, steps: int) -> list[VehicleState]:
+            return self.advance(direction, dt, speed, steps)
+
+        return run
 
 
 def as_steps(steps) -> int:

@@ -43,7 +43,7 @@ from apfnav.sim.autopilot import (
     response_gains,
 )
 from apfnav.sim.checks import finite_number
-from apfnav.sim.state import VehicleState
+from apfnav.sim.state import VehicleState, new_state
 from apfnav.sim.vehicles._codegen import sum_source
 from apfnav.sim.vehicles._common import (
     CompiledAdvance,
@@ -53,6 +53,7 @@ from apfnav.sim.vehicles._common import (
     as_position,
     as_speed,
     make_state,
+    unit_tuple,
     wrap_angle,
 )
 from apfnav.sim.vehicles.remus100 import AUVParams
@@ -209,6 +210,26 @@ def rhs_source(P: AUVModelParams, current_ned: tuple[float, float, float] = (0.0
     (m/s; the compiled step of :mod:`apfnav.sim.jit_vehicle`, one compilation for every
     current; ``current_ned`` is then ignored).
     """
+    current = () if current_args else tuple(repr(float(c)) for c in current_ned)
+    key = (type(P), repr(P), current, bool(current_args))
+    cached = _SOURCES.get(key)  # repr: every field, -0.0 apart from 0.0
+    if cached is None:
+        cached = _SOURCES[key] = _rhs_source(P, current_ned, current_args)
+        if len(_SOURCES) > _CACHE_SIZE:
+            del _SOURCES[next(iter(_SOURCES))]
+    return cached
+
+
+_CACHE_SIZE = 64
+"""Sources and functions :func:`rhs_source` and :func:`make_rhs` keep (beyond it the
+oldest entry is dropped)."""
+_SOURCES: dict[tuple, str] = {}
+_RHS: dict[str, object] = {}
+
+
+def _rhs_source(P: AUVModelParams, current_ned: tuple[float, float, float],
+                current_args: bool) -> str:
+    """:func:`rhs_source`, uncached."""
     if isinstance(P, FossenAUVParams):
         M, pre, forces = mss_model_parts(P)
     else:
@@ -272,8 +293,14 @@ def make_rhs(P: AUVModelParams, current_ned: tuple[float, float, float] = (0.0, 
         "_exp": math.exp,
         "_atan2": math.atan2,
     }
-    exec(compile(rhs_source(P, current_ned), "<apfnav AUV rhs>", "exec"), namespace)
-    return namespace["rhs"]
+    source = rhs_source(P, current_ned)
+    rhs = _RHS.get(source)  # a pure function of its arguments: shared by equal sources
+    if rhs is None:
+        exec(compile(source, "<apfnav AUV rhs>", "exec"), namespace)
+        rhs = _RHS[source] = namespace["rhs"]
+        if len(_RHS) > _CACHE_SIZE:
+            del _RHS[next(iter(_RHS))]
+    return rhs
 
 # Limits of the parameters (speed, radius and current: apfnav.control.limits; fin_max
 # <= 45 deg and max_substep <= 0.1 s are checked where they are set).
@@ -508,9 +535,11 @@ class AUV(CompiledAdvance):
         self._jwhere = "buffer"
         states = []
         t = self._t
-        for o in out:
+        speeds = out[:, 9].tolist()
+        for i in range(steps):
+            o = out[i]
             t = t + h_total
-            states.append(VehicleState(t, o[0:3], o[3:6], o[6:9], float(o[9]), o[10:13]))
+            states.append(new_state(t, o[0:3], o[3:6], o[6:9], speeds[i], o[10:13]))
         self._t = t
         self._state = states[-1]
         return states
@@ -525,6 +554,24 @@ class AUV(CompiledAdvance):
             u_cmd = self.min_speed
         n = max(1, math.ceil(h_total / self.max_substep - 1e-9))
         return self._step_compiled(d, u_cmd, h_total / n, n, h_total, steps)
+
+    def _compiled_advancer(self, dt: float):
+        """:meth:`advancer`: the substeps of ``dt`` once, then per call the unit
+        direction and the speed's clipping of :meth:`_advance_compiled`."""
+        n = max(1, math.ceil(dt / self.max_substep - 1e-9))
+        h = dt / n
+        top, low = self._max_speed, self.min_speed
+        compiled = self._step_compiled
+
+        def run(direction: np.ndarray, speed: float, steps: int) -> list[VehicleState]:
+            d = unit_tuple(direction, 3)
+            if (d is None or type(speed) is not float or not 0.0 <= speed < math.inf
+                    or type(steps) is not int or steps < 1):
+                return self.advance(direction, dt, speed, steps)
+            u_cmd = speed if speed < top else top
+            return compiled(d, u_cmd if u_cmd >= low else low, h, n, dt, steps)
+
+        return run
 
     def _sync(self) -> None:
         """Write the compiled step's buffer back into the Python attributes (the state,

@@ -10,7 +10,7 @@ from apfnav.control import jit as _cjit
 from apfnav.control.limits import MAX_SPEED, MAX_VEHICLE_RADIUS, MIN_LENGTH, MIN_SPEED
 from apfnav.errors import ConfigError, InputError
 from apfnav.sim.checks import finite_number
-from apfnav.sim.state import VehicleState
+from apfnav.sim.state import VehicleState, new_state
 from apfnav.sim.vehicles._common import (
     CompiledAdvance,
     as_angle,
@@ -19,6 +19,7 @@ from apfnav.sim.vehicles._common import (
     as_position,
     as_speed,
     make_state,
+    unit_tuple,
     wrap_angle,
 )
 
@@ -116,6 +117,21 @@ class PointVehicle(CompiledAdvance):
         h = as_dt(dt)
         return self._step_compiled(d, as_speed(speed, self.speed, math.inf), h, steps)
 
+    def _compiled_advancer(self, dt: float):
+        """:meth:`advancer`: per call the unit direction and speed of
+        :meth:`_advance_compiled`, then the kernel."""
+        D = self.dimension
+        compiled = self._step_compiled
+
+        def run(direction: np.ndarray, speed: float, steps: int) -> list[VehicleState]:
+            d = unit_tuple(direction, D)
+            if (d is None or type(speed) is not float or not 0.0 <= speed < math.inf
+                    or type(steps) is not int or steps < 1):
+                return self.advance(direction, dt, speed, steps)
+            return compiled(d, speed, dt, steps)
+
+        return run
+
     def _step_compiled(self, d: tuple[float, ...], sp: float, h: float,
                        steps: int) -> list[VehicleState]:
         """``steps`` steps in one call of the compiled kernel (the state then lives in
@@ -131,9 +147,10 @@ class PointVehicle(CompiledAdvance):
         states = []
         t = self._t
         a, b = 2 * D, 2 * D + 3
-        for o in out:
+        for i in range(steps):
+            o = out[i]
             t += h
-            states.append(VehicleState(t, o[0:D], o[D:a], o[a:b], sp, o[b + 1:]))
+            states.append(new_state(t, o[0:D], o[D:a], o[a:b], sp, o[b + 1:]))
         self._t = t
         self._state = states[-1]
         return states
