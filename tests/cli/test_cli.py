@@ -268,7 +268,22 @@ def test_run_out_writes_every_file(files, tmp_path, capsys):
     assert (out / "path.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_run_record_every_thins_the_trajectory_not_the_metrics(files, tmp_path, capsys):
+    rows, metrics = {}, {}
+    for k in (1, 10):
+        out = tmp_path / f"every{k}"
+        assert main(["run", str(files["2d"]), "--out", str(out), "--json",
+                     "--record-every", str(k)]) == 0
+        metrics[k] = json.loads(capsys.readouterr().out)
+        with (out / "trajectory.csv").open() as fh:
+            rows[k] = list(csv.DictReader(fh))
+    assert metrics[10] == metrics[1]
+    assert 1 < len(rows[10]) < len(rows[1]) / 5
+    assert rows[10][0] == rows[1][0] and rows[10][-1] == rows[1][-1]
+
+
 @pytest.mark.parametrize("args, needle", [
+    (["run", "deadlock-2d", "--record-every", "0"], "--record-every"),
     (["run", "no-such-scenario"], "no-such-scenario"),
     (["run", "missing-file.toml"], "missing-file.toml"),
     (["run", "deadlock-2d", "--controller", "bogus"], "--controller"),

@@ -296,6 +296,10 @@ def run_cmd(
     )] = False,
     dpi: Annotated[float, typer.Option(min=10, max=600, help="Figure resolution.")] = 150,
     html: Annotated[Path | None, typer.Option("--html", help=HTML_HELP)] = None,
+    record_every: Annotated[int, typer.Option(
+        "--record-every", min=1, max=10**9,
+        help="Keep one trajectory row every N control steps, plus the first, the last and "
+             "every mode change (for long runs; the metrics use every step).")] = 1,
 ) -> None:
     """Simulate one scenario with one controller and print its metrics."""
     from apfnav.sim.simulate import simulate
@@ -308,7 +312,8 @@ def run_cmd(
         check_out_dir(out)
     if html is not None:
         _check_html(html, "--html")
-    result = simulate(sc, controller, seed, record=html is not None)
+    result = simulate(sc, controller, seed, record=html is not None,
+                      record_every=record_every)
     if html is not None:
         _write_html([result], html)
     if out is not None:
@@ -316,8 +321,8 @@ def run_cmd(
         for f in files:
             _note(f"wrote {f}")
         finish_out_dir(out, files, "apfnav run", {
-            "scenario": scenario, "controller": controller, "seed": seed, "dpi": dpi},
-            echo=True)
+            "scenario": scenario, "controller": controller, "seed": seed, "dpi": dpi,
+            "record_every": record_every}, echo=True)
     if as_json:
         sys.stdout.write(json.dumps(_metrics_object(result)) + "\n")
     else:
