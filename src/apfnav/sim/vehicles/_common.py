@@ -50,22 +50,18 @@ def as_direction(direction, dimension: int) -> tuple[float, ...]:
 
     Accepts any array-like of shape (dimension,); normalises it; rejects zero, NaN, inf.
     """
-    if (
-        type(direction) is np.ndarray
-        and direction.shape == (dimension,)
-        and direction.dtype == np.float64
-    ):
-        vals = direction.tolist()
-    else:
-        try:
-            arr = np.asarray(direction, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(
-                f"direction must be a numeric vector of shape ({dimension},), got {direction!r}"
-            ) from exc
-        if arr.shape != (dimension,):
-            raise InputError(f"direction must have shape ({dimension},), got shape {arr.shape}")
-        vals = arr.tolist()
+    unit = unit_tuple(direction, dimension)  # a finite, non-zero float64 vector
+    if unit is not None:
+        return unit
+    try:
+        arr = np.asarray(direction, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(
+            f"direction must be a numeric vector of shape ({dimension},), got {direction!r}"
+        ) from exc
+    if arr.shape != (dimension,):
+        raise InputError(f"direction must have shape ({dimension},), got shape {arr.shape}")
+    vals = arr.tolist()
     try:
         n2 = math.fsum(c * c for c in vals)
     except TypeError as exc:  # complex or object input
@@ -74,6 +70,11 @@ def as_direction(direction, dimension: int) -> tuple[float, ...]:
         raise InputError(f"direction must be finite, got {vals}")
     if n2 == 0.0:
         raise InputError("direction must be non-zero (it is normalised to a unit vector)")
+    return _unit(vals, n2)
+
+
+def _unit(vals: list[float], n2: float) -> tuple[float, ...]:
+    """``vals`` divided by ``sqrt(n2)``, their norm (> 0, finite); as they are at norm 1."""
     n = math.sqrt(n2)
     if n == 1.0:
         return tuple(vals)
@@ -91,10 +92,7 @@ def unit_tuple(direction: np.ndarray, dimension: int) -> tuple[float, ...] | Non
     n2 = math.fsum([c * c for c in vals])  # finite only when every component is
     if not 0.0 < n2 < math.inf:
         return None
-    n = math.sqrt(n2)
-    if n == 1.0:
-        return tuple(vals)
-    return tuple(c / n for c in vals)
+    return _unit(vals, n2)
 
 
 def as_position(position, dimension: int) -> list[float]:
